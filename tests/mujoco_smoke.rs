@@ -25,5 +25,8 @@ fn mjcf_string_loads_and_steps_under_gravity() {
     let fallen = z0 - data.qpos()[0];
     assert!((t - 0.5).abs() < 1e-9, "time {t}");
     let expected = 0.5 * 9.81 * t * t;
-    assert!((fallen - expected).abs() < 1e-6, "fell {fallen} m, expected {expected} m");
+    assert!(
+        (fallen - expected).abs() < 1e-6,
+        "fell {fallen} m, expected {expected} m"
+    );
 }

@@ -1,0 +1,106 @@
+//! The `slidegrasp` command line. Every subcommand prints a human-readable report, or with
+//! `--json` exactly one JSON object on stdout; diagnostics go to stderr. Exit codes: 0 done,
+//! 1 a computation failed, 2 bad input.
+use clap::{Parser, Subcommand};
+
+use crate::error::Error;
+
+mod limit_surface;
+mod one_dof;
+
+/// Dynamic in-hand sliding regrasps (Shi et al., IEEE T-RO 2017).
+///
+/// Units: SI throughout (m, s, kg, N, rad) unless a flag says otherwise.
+#[derive(Debug, Parser)]
+#[command(name = "slidegrasp", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// §III: plan a 1-DOF sliding regrasp (eq. 1-5), execute it against a true friction and
+    /// replan from the residual (§III-D). Accelerations in m/s² (unit mass), distances in m.
+    OneDof(one_dof::OneDofArgs),
+    /// §VIII/App. B: a pad's ellipsoidal limit surface A(γ) (eq. 44-52) against the numerically
+    /// integrated one (eq. 39-43), for the Table II pinch grasp.
+    LimitSurface(limit_surface::LimitSurfaceArgs),
+}
+
+/// Errors that end a command, with their exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad input: exit code 2.
+    #[error("{0}")]
+    Input(String),
+    /// A computation failed: exit code 1.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<Error> for CliError {
+    fn from(e: Error) -> Self {
+        match e {
+            Error::SolverFailed { .. } => CliError::Failed(e.to_string()),
+            _ => CliError::Input(e.to_string()),
+        }
+    }
+}
+
+/// What a command produced: the JSON object and its human-readable rendering.
+pub struct Report {
+    /// The machine-readable result.
+    pub json: serde_json::Value,
+    /// The same for a terminal.
+    pub text: String,
+}
+
+/// Runs the CLI on `args` (including the program name); returns the process exit code.
+pub fn run<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            return match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    print!("{e}");
+                    0
+                }
+                _ => {
+                    let msg = e.to_string();
+                    let first = msg.lines().next().unwrap_or("invalid arguments");
+                    eprintln!("{first} (see --help)");
+                    2
+                }
+            };
+        }
+    };
+    let (result, json) = match &cli.command {
+        Command::OneDof(a) => (one_dof::run(a), a.json),
+        Command::LimitSurface(a) => (limit_surface::run(a), a.json),
+    };
+    match result {
+        Ok(report) => {
+            if json {
+                println!("{}", report.json);
+            } else {
+                print!("{}", report.text);
+            }
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                CliError::Input(_) => 2,
+                CliError::Failed(_) => 1,
+            }
+        }
+    }
+}

@@ -1,0 +1,108 @@
+//! The crate's error type. Every failure a user can cause names the field, the value and
+//! the limit it broke; every numerical failure names the solver and its status.
+
+/// Errors of slidegrasp.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A user-supplied number is out of its domain.
+    #[error("invalid {field} = {value}: must be {limit}")]
+    InvalidInput {
+        /// The parameter, as the user spells it (flag or field name).
+        field: String,
+        /// The offending value, printed.
+        value: String,
+        /// The limit it broke, in words.
+        limit: String,
+    },
+    /// The finger contact lies farther from the CM than the pinch can hold (eq. 38).
+    #[error(
+        "gamma = {gamma:.6} m exceeds gamma_max = {gamma_max:.6} m (eq. 38): the bottom pad would need negative pressure and the plate falls out of the pinch"
+    )]
+    GammaBeyondMax {
+        /// Distance from the object CM to the pad centre (m).
+        gamma: f64,
+        /// The largest γ the spring can hold (m).
+        gamma_max: f64,
+    },
+    /// A numerical solver did not reach its tolerance.
+    #[error("{solver} failed: {status}")]
+    SolverFailed {
+        /// Which solver.
+        solver: &'static str,
+        /// Its status or what went wrong.
+        status: String,
+    },
+}
+
+/// Result with the crate's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Input checks shared by every entry point; each returns the value when it is valid.
+pub mod check {
+    use super::{Error, Result};
+
+    fn invalid(field: &str, value: f64, limit: &str) -> Error {
+        Error::InvalidInput {
+            field: field.to_string(),
+            value: format!("{value}"),
+            limit: limit.to_string(),
+        }
+    }
+
+    /// A finite number (not NaN, not ±∞).
+    pub fn finite(field: &str, value: f64) -> Result<f64> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(invalid(field, value, "a finite number"))
+        }
+    }
+
+    /// A finite number > 0.
+    pub fn positive(field: &str, value: f64) -> Result<f64> {
+        finite(field, value)?;
+        if value > 0.0 {
+            Ok(value)
+        } else {
+            Err(invalid(field, value, "> 0"))
+        }
+    }
+
+    /// A finite number ≥ 0.
+    pub fn non_negative(field: &str, value: f64) -> Result<f64> {
+        finite(field, value)?;
+        if value >= 0.0 {
+            Ok(value)
+        } else {
+            Err(invalid(field, value, ">= 0"))
+        }
+    }
+
+    /// A finite number that is not zero.
+    pub fn nonzero(field: &str, value: f64) -> Result<f64> {
+        finite(field, value)?;
+        if value != 0.0 {
+            Ok(value)
+        } else {
+            Err(invalid(field, value, "nonzero"))
+        }
+    }
+
+    /// A finite number strictly above `bound` (named `bound_name` in the message).
+    pub fn greater_than(field: &str, value: f64, bound_name: &str, bound: f64) -> Result<f64> {
+        finite(field, value)?;
+        if value > bound {
+            Ok(value)
+        } else {
+            Err(invalid(field, value, &format!("> {bound_name} = {bound}")))
+        }
+    }
+
+    /// Every component finite.
+    pub fn finite_all(field: &str, values: &[f64]) -> Result<()> {
+        for (i, &v) in values.iter().enumerate() {
+            finite(&format!("{field}[{i}]"), v)?;
+        }
+        Ok(())
+    }
+}

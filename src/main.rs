@@ -1,0 +1,3 @@
+fn main() {
+    std::process::exit(slidegrasp::cli::run(std::env::args_os()));
+}
