@@ -20,6 +20,12 @@ pub struct LimitSurfaceArgs {
     /// Friction coefficient μ (dimensionless; Table II plans with 0.16).
     #[arg(long, default_value_t = 0.16)]
     pub mu: f64,
+    /// Pad radius a (m), Table II: 0.0254.
+    #[arg(long, default_value_t = 0.0254)]
+    pub radius: f64,
+    /// Object mass m (kg), Table II: 0.049.
+    #[arg(long, default_value_t = 0.049)]
+    pub mass: f64,
     /// Which pad: 1 (top, uniform pressure) or 2 (bottom, linear pressure).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub finger: u8,
@@ -37,8 +43,13 @@ pub struct LimitSurfaceArgs {
 pub(super) fn run(args: &LimitSurfaceArgs) -> Result<Report, CliError> {
     let params = PinchParams {
         mu: args.mu,
+        a: args.radius,
+        m: args.mass,
         ..PinchParams::default()
     };
+    crate::error::check::positive("radius", args.radius)?;
+    crate::error::check::positive("mass", args.mass)?;
+    crate::error::check::positive("mu", args.mu)?;
     params.validate()?;
     crate::error::check::finite("gamma", args.gamma)?;
     let finger = if args.finger == 1 {

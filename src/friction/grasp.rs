@@ -142,8 +142,8 @@ impl GraspLimitSurface {
             solver: "dual Newton (friction utilization)",
             status,
         };
-        // Scaled wrench w̃ = S⁻¹ w pairs with ỹ = S⁻¹ y: wᵀy = w̃ᵀỹ.
-        let w_s = Vector3::new(w.x, w.y, w.z * self.ell);
+        // Scaled wrench w̃ = S w pairs with ỹ = S⁻¹ y: wᵀy = w̃ᵀỹ.
+        let w_s = Vector3::new(w.x, w.y, w.z / self.ell);
         let w_norm = w_s.norm();
         let u = w_s / w_norm;
         let (n1, n2) = orthonormal_complement(&u);
@@ -167,7 +167,7 @@ impl GraspLimitSurface {
             let nmat = nalgebra::Matrix3x2::from_columns(&[n1, n2]);
             let g = nmat.transpose() * grad;
             let hz: Matrix2<f64> = nmat.transpose() * hess * nmat;
-            if g.norm() <= 1e-14 * h {
+            if g.norm() <= 1e-13 * h {
                 converged = true;
                 break;
             }
@@ -176,6 +176,12 @@ impl GraspLimitSurface {
                 None => -g,
             };
             let slope = g.dot(&step);
+            // Near the optimum the predicted decrease drops below the rounding of h: take the
+            // full Newton step there (quadratic convergence), else backtrack (Armijo).
+            if -slope <= 1e-12 * h {
+                z += step;
+                continue;
+            }
             let mut t = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
@@ -187,8 +193,7 @@ impl GraspLimitSurface {
                 }
                 t *= 0.5;
             }
-            if !accepted || (step * t).norm() <= 1e-15 * (1.0 + z.norm()) {
-                converged = true;
+            if !accepted {
                 break;
             }
         }
@@ -219,7 +224,7 @@ impl GraspLimitSurface {
         let residual_scaled = Vector3::new(
             rebuilt.x - w.x,
             rebuilt.y - w.y,
-            (rebuilt.z - w.z) * self.ell,
+            (rebuilt.z - w.z) / self.ell,
         );
         if !(residual_scaled.norm() <= CERT_TOL * scale) {
             return Err(fail(format!(
