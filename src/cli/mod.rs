@@ -74,9 +74,14 @@ where
                     0
                 }
                 _ => {
+                    // clap's first paragraph, on one line (it lists missing arguments below).
                     let msg = e.to_string();
-                    let first = msg.lines().next().unwrap_or("invalid arguments");
-                    eprintln!("{first} (see --help)");
+                    let head: Vec<&str> = msg
+                        .lines()
+                        .take_while(|l| !l.trim().is_empty())
+                        .map(str::trim)
+                        .collect();
+                    eprintln!("{} (see --help)", head.join(" "));
                     2
                 }
             };

@@ -203,7 +203,11 @@ pub fn simulate(
     check::non_negative("sample_interval", opts.sample_interval)?;
     check::finite_all("r_b0", r_b0.as_slice())?;
     let knots = hand.knots();
-    if knots.len() < 2 || knots.windows(2).any(|w| !(w[1] > w[0])) {
+    if knots.len() < 2
+        || knots
+            .windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(Error::InvalidInput {
             field: "hand trajectory knots".into(),
             value: format!("{knots:?}"),
@@ -240,9 +244,11 @@ pub fn simulate(
     let last_piece = knots.len() - 2;
     for piece in 0..=last_piece {
         let t_end = knots[piece + 1];
-        if let Mode::Stick { r_b } = mode {
-            if it.utilization(piece, t, &r_b)? > 1.0 {
-                mode = it.zero_slip_mode(piece, t, &r_b)?;
+        if let Mode::Stick { r_b } = mode
+            && it.utilization(piece, t, &r_b)? > 1.0
+        {
+            mode = it.zero_slip_mode(piece, t, &r_b)?;
+            if matches!(mode, Mode::Slip { .. }) {
                 events.push(SlipEvent {
                     t,
                     mode: ContactMode::Slip,

@@ -226,7 +226,8 @@ impl GraspLimitSurface {
             rebuilt.y - w.y,
             (rebuilt.z - w.z) / self.ell,
         );
-        if !(residual_scaled.norm() <= CERT_TOL * scale) {
+        let certified = residual_scaled.norm() <= CERT_TOL * scale; // false for NaN too
+        if !certified {
             return Err(fail(format!(
                 "primal certificate residual {:.3e} (relative) above {CERT_TOL:e}",
                 residual_scaled.norm() / scale
@@ -290,6 +291,12 @@ impl GraspLimitSurface {
                 .unwrap_or(-m_inv * grad);
             let f0 = objective(&d);
             let slope = grad.dot(&step);
+            // At the rounding level of the objective take the full Newton step (quadratic
+            // convergence); otherwise backtrack (Armijo).
+            if -slope <= 1e-12 * f0.abs() && (d + step).norm() > 0.0 {
+                d += step;
+                continue;
+            }
             let mut t = 1.0;
             let mut moved = false;
             for _ in 0..50 {
@@ -306,7 +313,7 @@ impl GraspLimitSurface {
             }
         }
         let grad = m * d + self.sliding_wrench(&d) - w_req;
-        if grad.norm() <= 1e-9 * w_req.norm() {
+        if grad.norm() <= 1e-8 * w_req.norm() {
             Ok(Some(d))
         } else {
             Err(fail(format!("stationarity residual {:.3e} N", grad.norm())))

@@ -1,0 +1,213 @@
+//! The `slidegrasp` binary: one JSON object per `--json` run, exit code 2 with a one-line
+//! message naming the value and its limit for bad input, never a panic.
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    assert_eq!(out.lines().count(), 1, "one JSON line: {out}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn one_dof_json_holds_the_phase_times_and_residuals() {
+    let v = json(&[
+        "one-dof",
+        "--a-f",
+        "1.7",
+        "--a-o",
+        "1",
+        "--a",
+        "0.4",
+        "--d-goal",
+        "-0.1",
+        "--mu-ratio",
+        "1.2",
+        "--iterations",
+        "4",
+        "--json",
+    ]);
+    for k in ["t1", "t2", "t3", "t4"] {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
+    }
+    // T1 from eq. 5 with d = 0.1
+    let t1 = 1.7 / 0.4 * (0.1f64 * 1.4 / (2.0 * 2.1 * 0.7)).sqrt();
+    assert!((v["t1"].as_f64().unwrap() - t1).abs() < 1e-12);
+    let its = v["iterations"].as_array().unwrap();
+    assert_eq!(its.len(), 4);
+    let r: Vec<f64> = its.iter().map(|x| x.as_f64().unwrap()).collect();
+    for (k, e) in r.iter().enumerate() {
+        assert!(
+            e.abs() <= 0.1 * 0.5f64.powi(k as i32 + 1) * (1.0 + 1e-9),
+            "{r:?}"
+        );
+    }
+    assert!((v["theorem1"]["rho_guaranteed"].as_f64().unwrap() - 0.5).abs() < 1e-9);
+}
+
+#[test]
+fn limit_surface_json_holds_the_fit() {
+    let v = json(&["limit-surface", "--gamma", "0.02", "--json"]);
+    let a = v["a_matrix"].as_array().unwrap();
+    assert_eq!(a.len(), 3);
+    assert!(a.iter().all(|row| row.as_array().unwrap().len() == 3));
+    assert!((v["f_n"].as_f64().unwrap() - 2.539_023_5).abs() < 1e-6);
+    let kappa = v["kappa"].as_f64().unwrap();
+    assert!((kappa - 0.4802 * 0.02 / 2.539_023_529).abs() < 1e-9);
+    let fit = &v["fit"];
+    let (mean, min, max) = (
+        fit["mean"].as_f64().unwrap(),
+        fit["min"].as_f64().unwrap(),
+        fit["max"].as_f64().unwrap(),
+    );
+    assert!(
+        min < mean && mean < max && min > -0.07 && max < 0.07,
+        "{fit}"
+    );
+    let v1 = json(&[
+        "limit-surface",
+        "--gamma",
+        "0.02",
+        "--finger",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(v1["kappa"].as_f64().unwrap(), 0.0);
+    assert!((v1["f_n"].as_f64().unwrap() - 2.058_823_5).abs() < 1e-6);
+}
+
+#[test]
+fn bad_input_exits_2_with_a_one_line_message() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &[
+                "one-dof", "--a-f", "0.9", "--a-o", "1", "--a", "0.4", "--d-goal", "0.1",
+            ],
+            &["a-f", "0.9", "a-o"],
+        ),
+        (
+            &[
+                "one-dof", "--a-f", "2", "--a-o", "1", "--a", "0.4", "--d-goal", "0",
+            ],
+            &["d-goal", "nonzero"],
+        ),
+        (
+            &[
+                "one-dof", "--a-f", "2", "--a-o", "1", "--a", "0.4", "--d-goal", "NaN",
+            ],
+            &["d-goal", "NaN", "finite"],
+        ),
+        (
+            &[
+                "one-dof", "--a-f", "inf", "--a-o", "1", "--a", "0.4", "--d-goal", "0.1",
+            ],
+            &["a-f", "inf", "finite"],
+        ),
+        (
+            &[
+                "one-dof", "--a-f", "2", "--a-o", "1", "--a", "1.5", "--d-goal", "0.1",
+            ],
+            &["a-o", "> a"],
+        ),
+        (
+            &[
+                "one-dof",
+                "--a-f",
+                "2",
+                "--a-o",
+                "1",
+                "--a",
+                "0.4",
+                "--d-goal",
+                "0.1",
+                "--mu-ratio",
+                "-1",
+            ],
+            &["mu-ratio"],
+        ),
+        (
+            &[
+                "one-dof", "--a-f", "2", "--a-o", "1", "--a", "0.4", "--d-goal", "0.1", "--bogus",
+            ],
+            &["--bogus"],
+        ),
+        (
+            &["limit-surface", "--gamma", "0.04"],
+            &["gamma", "0.04", "gamma_max", "0.033575"],
+        ),
+        (&["limit-surface", "--gamma", "-0.01"], &["gamma", ">= 0"]),
+        (
+            &["limit-surface", "--gamma", "0.01", "--radius", "-0.01"],
+            &["radius", "> 0"],
+        ),
+        (
+            &["limit-surface", "--gamma", "0.01", "--mass", "-1"],
+            &["mass", "> 0"],
+        ),
+        (
+            &["limit-surface", "--gamma", "0.01", "--mu", "NaN"],
+            &["mu", "finite"],
+        ),
+        (
+            &["limit-surface", "--gamma", "0.01", "--finger", "3"],
+            &["finger", "3"],
+        ),
+        (&["limit-surface"], &["--gamma"]),
+        (&["frobnicate"], &["frobnicate"]),
+    ];
+    for (args, needles) in cases {
+        let (code, out, err) = run(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?}: nothing on stdout");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: one line: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: {err:?} should name {n:?}");
+        }
+    }
+}
+
+#[test]
+fn help_explains_units() {
+    let (code, out, _) = run(&["one-dof", "--help"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("m/s²") && out.contains("(m)"), "{out}");
+    let (code, out, _) = run(&["limit-surface", "--help"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("(m)") && out.contains("γ_max"), "{out}");
+}
+
+#[test]
+fn out_file_is_not_overwritten_unless_forced() {
+    let dir = std::env::temp_dir().join(format!("slidegrasp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("points.csv");
+    std::fs::write(&path, "mine\n").unwrap();
+    let p = path.to_str().unwrap();
+    let (code, _, err) = run(&["limit-surface", "--gamma", "0.01", "--out", p]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "mine\n");
+    let (code, _, err) = run(&["limit-surface", "--gamma", "0.01", "--out", p, "--force"]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(&path).unwrap();
+    assert!(csv.starts_with("f_x,f_y,m_z,radial_error\n"));
+    assert_eq!(csv.lines().count(), 1 + 1490);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
