@@ -24,6 +24,31 @@ pub enum Error {
         /// The largest γ the spring can hold (m).
         gamma_max: f64,
     },
+    /// The planner found no motion within the limits.
+    #[error(
+        "no feasible plan: {binding} is violated by {violation:.4} (normalized; 0 = at its limit)"
+    )]
+    Infeasible {
+        /// The constraint that binds, named with its phase, time and limit.
+        binding: String,
+        /// How far it is violated at the least-violating point found.
+        violation: f64,
+    },
+    /// A plan failed its own forward check (the model, driven by the planned hand motion,
+    /// does not land where the plan says).
+    #[error(
+        "plan fails its forward check: final grasp off by {error_mm:.3} mm / {error_deg:.3} deg (limit {limit_mm} mm / {limit_deg} deg)"
+    )]
+    ForwardCheckFailed {
+        /// Position error (mm).
+        error_mm: f64,
+        /// Orientation error (deg).
+        error_deg: f64,
+        /// Accepted position error (mm).
+        limit_mm: f64,
+        /// Accepted orientation error (deg).
+        limit_deg: f64,
+    },
     /// A numerical solver did not reach its tolerance.
     #[error("{solver} failed: {status}")]
     SolverFailed {

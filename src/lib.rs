@@ -8,15 +8,19 @@
 //! | [`one_dof`] | §III: the 1-DOF example, eq. 1-5, Theorem 1 |
 //! | [`friction`] | §V: ellipsoidal limit surfaces, Γ(v), G(r), the grasp limit surface |
 //! | [`dynamics`] | §VI: sticking and sliding dynamics, forward and inverse, stick/slip integration |
+//! | [`arm`] | §IX: the planar 3R arm (WAM joints 1/4/6), Table I limits |
 //! | [`pinch`] | §VIII, App. B: the pinch-grasp pressure model and A(γ) |
+//! | [`planning`] | §VII, §IX-A: the three-phase planner (15 variables, SQP) |
 //! | [`cli`] | the `slidegrasp` command line |
 #![warn(missing_docs)]
 
+pub mod arm;
 pub mod cli;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
 pub mod one_dof;
 pub mod pinch;
+pub mod planning;
 
 pub use error::{Error, Result};

@@ -318,3 +318,29 @@ fn grasp_lost_beyond_gamma_max_is_an_error() {
     .unwrap_err();
     assert!(e.to_string().contains("r_b_dd"), "{e}");
 }
+
+#[test]
+fn slip_onset_newton_matches_the_projection_socp() {
+    let model = pinch(0.16);
+    let m = model.mass_matrix();
+    let mut rng = Rng::new(25);
+    let mut compared = 0;
+    for _ in 0..60 {
+        let r_f = Vector2::new(rng.uniform(-0.025, 0.025), rng.uniform(-0.025, 0.025));
+        let gls = model.limit_surface(&r_f, 0.0).unwrap();
+        let w = rng.vec3([3.0, 3.0, 0.08]);
+        match (
+            gls.slip_onset(&m, &w).unwrap(),
+            gls.slip_onset_socp(&m, &w).unwrap(),
+        ) {
+            (None, None) => {}
+            (Some(a), Some(b)) => {
+                compared += 1;
+                // clarabel's default tolerances (1e-8 gap) leave ~1e-5 relative in Δ
+                assert!((a - b).norm() <= 1e-4 * b.norm(), "{a} vs {b}");
+            }
+            other => panic!("stick/slip disagree: {other:?}"),
+        }
+    }
+    assert!(compared > 20);
+}

@@ -7,6 +7,7 @@ use crate::error::Error;
 
 mod limit_surface;
 mod one_dof;
+mod plan;
 
 /// Dynamic in-hand sliding regrasps (Shi et al., IEEE T-RO 2017).
 ///
@@ -28,6 +29,9 @@ pub enum Command {
     /// §VIII/App. B: a pad's ellipsoidal limit surface A(γ) (eq. 44-52) against the numerically
     /// integrated one (eq. 39-43), for the Table II pinch grasp.
     LimitSurface(limit_surface::LimitSurfaceArgs),
+    /// §VII/§IX-A: plan the stick-slide-stick hand motion of the 3R arm that slides the grasp
+    /// from --init to --goal (finger relative to plate, body frame: metres, metres, degrees).
+    Plan(plan::PlanArgs),
 }
 
 /// Errors that end a command, with their exit code.
@@ -90,6 +94,7 @@ where
     let (result, json) = match &cli.command {
         Command::OneDof(a) => (one_dof::run(a), a.json),
         Command::LimitSurface(a) => (limit_surface::run(a), a.json),
+        Command::Plan(a) => (plan::run(a), a.json),
     };
     match result {
         Ok(report) => {

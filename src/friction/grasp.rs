@@ -252,6 +252,24 @@ impl GraspLimitSurface {
             .sum()
     }
 
+    /// [`GraspLimitSurface::slip_onset`] by the projection SOCP alone (the reference the
+    /// Newton method is tested against).
+    pub fn slip_onset_socp(
+        &self,
+        m: &Matrix3<f64>,
+        w_req: &Vector3<f64>,
+    ) -> Result<Option<Vector3<f64>>> {
+        if self.utilization(w_req)?.s <= 1.0 {
+            return Ok(None);
+        }
+        let m_inv = m.try_inverse().ok_or_else(|| Error::SolverFailed {
+            solver: "slip onset",
+            status: "singular mass matrix".into(),
+        })?;
+        let f = super::socp::project_socp(self, &m_inv, w_req)?;
+        Ok(Some(m_inv * (w_req - f)))
+    }
+
     /// Slip onset by maximum dissipation. `m` is the object mass matrix `diag(m, m, I)` and
     /// `w_req` the wrench sticking would need (eq. 13: `w_req = M q̈_o,stick − g`).
     ///
@@ -276,13 +294,36 @@ impl GraspLimitSurface {
         let m_inv = m
             .try_inverse()
             .ok_or_else(|| fail("singular mass matrix".into()))?;
+        if let Some(d) = self.onset_newton(m, &m_inv, w_req, m_inv * (w_req - w_req / util.s)) {
+            return Ok(Some(d));
+        }
+        // Newton stalled: the projection SOCP is the reference (slower, always convex); its
+        // answer is polished by Newton when possible.
+        let f = super::socp::project_socp(self, &m_inv, w_req)?;
+        let d = m_inv * (w_req - f);
+        if d.norm() == 0.0 {
+            return Err(fail(
+                "projection returned zero slip for an outside wrench".into(),
+            ));
+        }
+        Ok(Some(self.onset_newton(m, &m_inv, w_req, d).unwrap_or(d)))
+    }
+
+    /// Newton with backtracking on `½ΔᵀMΔ + h(Δ) − wᵀΔ` from `d`; `None` unless stationary
+    /// to 1e-8 relative.
+    fn onset_newton(
+        &self,
+        m: &Matrix3<f64>,
+        m_inv: &Matrix3<f64>,
+        w_req: &Vector3<f64>,
+        mut d: Vector3<f64>,
+    ) -> Option<Vector3<f64>> {
         let objective = |d: &Vector3<f64>| 0.5 * d.dot(&(m * d)) + self.support(d) - w_req.dot(d);
-        let mut d = m_inv * (w_req - w_req / util.s);
+        let scale = w_req.norm();
         for _ in 0..NEWTON_MAX_ITER {
             let grad = m * d + self.sliding_wrench(&d) - w_req;
-            let scale = w_req.norm();
             if grad.norm() <= 1e-13 * scale {
-                return Ok(Some(d));
+                return Some(d);
             }
             let hess = m + self.support_hessian(&d);
             let step = hess
@@ -313,11 +354,7 @@ impl GraspLimitSurface {
             }
         }
         let grad = m * d + self.sliding_wrench(&d) - w_req;
-        if grad.norm() <= 1e-8 * w_req.norm() {
-            Ok(Some(d))
-        } else {
-            Err(fail(format!("stationarity residual {:.3e} N", grad.norm())))
-        }
+        (grad.norm() <= 1e-8 * scale).then_some(d)
     }
 }
 

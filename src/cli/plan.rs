@@ -1,0 +1,237 @@
+//! `slidegrasp plan`.
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+use nalgebra::Vector3;
+use serde_json::json;
+
+use super::{CliError, Report};
+use crate::arm::ArmConfig;
+use crate::error::Error;
+use crate::pinch::PinchParams;
+use crate::planning::{
+    ForwardCheck, Objective, Plan, PlanRequest, PlannerOptions, max_feasible_mu, plan,
+};
+
+/// Arguments of `plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Initial grasp r_init: finger relative to the plate, body frame, "x_m,y_m,theta_deg".
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pose)]
+    pub init: [f64; 3],
+    /// Goal grasp r_goal, "x_m,y_m,theta_deg".
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pose)]
+    pub goal: [f64; 3],
+    /// Friction coefficient used for planning (Table II: 0.16).
+    #[arg(long, default_value_t = 0.16)]
+    pub mu: f64,
+    /// What to optimise: time (T_total) or robust (short slide, less μ-sensitive).
+    #[arg(long, value_enum, default_value_t = Objective::Time)]
+    pub objective: Objective,
+    /// Friction margin: sticking phases keep utilization <= 1 - margin.
+    #[arg(long, default_value_t = 0.1)]
+    pub margin: f64,
+    /// Output sampling rate (Hz).
+    #[arg(long, default_value_t = 500.0)]
+    pub rate: f64,
+    /// Write the sampled plan to this CSV (SI units, radians).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Also find the largest μ for which this regrasp is feasible (bisection on [--mu, 1]).
+    #[arg(long = "max-mu")]
+    pub max_mu: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses "x,y,deg" into `[x, y, deg]`.
+fn parse_pose(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "expected x_m,y_m,theta_deg (three numbers), got {s:?}"
+        ));
+    }
+    let mut out = [0.0; 3];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p
+            .parse::<f64>()
+            .map_err(|_| format!("{p:?} is not a number"))?;
+        if !o.is_finite() {
+            return Err(format!("{p:?} is not finite"));
+        }
+    }
+    Ok(out)
+}
+
+fn pose(p: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(p[0], p[1], p[2].to_radians())
+}
+
+fn check_json(c: &Result<ForwardCheck, String>) -> serde_json::Value {
+    match c {
+        Ok(f) => {
+            json!({"error_mm": f.error_mm, "error_deg": f.error_deg, "final_r_b": f.final_r_b})
+        }
+        Err(e) => json!({"failed": e}),
+    }
+}
+
+fn write_csv(plan: &Plan, path: &PathBuf, force: bool) -> Result<(), CliError> {
+    if path.exists() && !force {
+        return Err(CliError::Input(format!(
+            "invalid out = {}: the file exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    let write = || -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(
+            w,
+            "t,phase,x_o,y_o,theta_o,x_f,y_f,theta_f,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3,r_x,r_y,r_theta,utilization"
+        )?;
+        for s in &plan.samples {
+            let j = &s.joints;
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                s.t,
+                s.phase.name(),
+                s.q_o.x,
+                s.q_o.y,
+                s.q_o.z,
+                s.q_f.x,
+                s.q_f.y,
+                s.q_f.z,
+                j.q.x,
+                j.q.y,
+                j.q.z,
+                j.qd.x,
+                j.qd.y,
+                j.qd.z,
+                j.qdd.x,
+                j.qdd.y,
+                j.qdd.z,
+                s.r_b.x,
+                s.r_b.y,
+                s.r_b.z,
+                s.utilization.map(|u| u.to_string()).unwrap_or_default()
+            )?;
+        }
+        w.flush()
+    };
+    write().map_err(|e| CliError::Failed(format!("writing {}: {e}", path.display())))
+}
+
+pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
+    crate::error::check::positive("mu", args.mu)?;
+    crate::error::check::positive("rate", args.rate)?;
+    let req = PlanRequest {
+        r_init: pose(args.init),
+        r_goal: pose(args.goal),
+        params: PinchParams {
+            mu: args.mu,
+            ..PinchParams::default()
+        },
+        arm: ArmConfig::default(),
+        options: PlannerOptions {
+            objective: args.objective,
+            margin: args.margin,
+            rate: args.rate,
+            ..PlannerOptions::default()
+        },
+    };
+    if let Some(path) = &args.out
+        && path.exists()
+        && !args.force
+    {
+        return Err(CliError::Input(format!(
+            "invalid out = {}: the file exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    let max_mu = if args.max_mu {
+        let (mu, why) = max_feasible_mu(&req, args.mu.min(0.05), 1.0, 0.0025)?;
+        Some(json!({"max_mu": mu, "beyond": why}))
+    } else {
+        None
+    };
+    let p = match plan(&req) {
+        Ok(p) => p,
+        Err(e @ Error::Infeasible { .. }) if max_mu.is_some() => {
+            return Err(CliError::Failed(format!(
+                "{e}; largest feasible: {}",
+                max_mu.unwrap_or_default()
+            )));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if let Some(path) = &args.out {
+        write_csv(&p, path, args.force)?;
+    }
+    let s = &p.sensitivity;
+    let json = json!({
+        "status": p.status,
+        "objective": args.objective,
+        "t1": p.vars.t1, "t2": p.vars.t2, "t3": p.vars.t3,
+        "t_total": p.vars.t1 + p.vars.t2 + p.vars.t3,
+        "solve_ms": p.solve_ms,
+        "iterations": p.iterations,
+        "evaluations": p.evaluations,
+        "starts": p.starts,
+        "max_utilization": p.max_utilization,
+        "max_joint_speed_ratio": p.max_joint_ratio[0],
+        "max_joint_accel_ratio": p.max_joint_ratio[1],
+        "forward_error_mm": p.forward.error_mm,
+        "forward_error_deg": p.forward.error_deg,
+        "sensitivity": {
+            "delta": s.delta,
+            "mu_minus": check_json(&s.mu_minus),
+            "mu_plus": check_json(&s.mu_plus),
+            "d_r_final_d_mu": s.d_r_final_d_mu,
+            "normal_minus": check_json(&s.normal_minus),
+            "normal_plus": check_json(&s.normal_plus),
+        },
+        "max_mu": max_mu,
+        "vars": p.vars.to_vec(),
+        "paper": {"t1": 0.64, "t2": 0.29, "t3": 1.33},
+    });
+    let e = |c: &Result<ForwardCheck, String>| match c {
+        Ok(f) => format!("{:.2} mm / {:.2} deg", f.error_mm, f.error_deg),
+        Err(e) => format!("failed: {e}"),
+    };
+    let text = format!(
+        "plan ({:?}, mu = {}): T1 = {:.3} s, T2 = {:.3} s, T3 = {:.3} s (paper: 0.64 / 0.29 / 1.33 s)\n\
+         solved in {:.1} ms ({} SQP iterations, {} evaluations, {} starts); max utilization {:.3}\n\
+         forward check: {:.4} mm / {:.4} deg\n\
+         mu -{d}%: {}; mu +{d}%: {}\n\
+         normal force -{d}%: {}; +{d}%: {}\n{}",
+        args.objective,
+        args.mu,
+        p.vars.t1,
+        p.vars.t2,
+        p.vars.t3,
+        p.solve_ms,
+        p.iterations,
+        p.evaluations,
+        p.starts,
+        p.max_utilization,
+        p.forward.error_mm,
+        p.forward.error_deg,
+        e(&s.mu_minus),
+        e(&s.mu_plus),
+        e(&s.normal_minus),
+        e(&s.normal_plus),
+        max_mu
+            .as_ref()
+            .map(|m| format!("largest feasible mu: {m}\n"))
+            .unwrap_or_default(),
+        d = s.delta * 100.0,
+    );
+    Ok(Report { json, text })
+}

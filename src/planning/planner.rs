@@ -1,0 +1,740 @@
+//! The planning driver: request → guesses → SQP → dense resampling → forward check.
+use std::time::Instant;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::guess::{GuessSettings, candidates};
+use super::slide::SlideProfile;
+use super::sqp::{self, Nlp, SqpOptions, SqpStatus};
+use super::trajectory::{DesignVars, Phase, Trajectory};
+use crate::arm::{ArmConfig, JointState, Planar3R};
+use crate::dynamics::{GraspModel, HandState, HandTrajectory, IntegratorOptions, simulate};
+use crate::error::{Error, Result, check};
+use crate::friction::GraspLimitSurface;
+use crate::pinch::{PinchGrasp, PinchParams};
+
+/// What the planner optimises (the paper states none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Objective {
+    /// Minimal `T_total` plus a small joint-effort term.
+    Time,
+    /// Minimal slide time `T₂` (less sensitivity to μ), plus `(T₁+T₃)/20` and the effort term.
+    Robust,
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerOptions {
+    /// Objective.
+    pub objective: Objective,
+    /// Friction margin: sticking phases keep utilization ≤ 1 − margin.
+    pub margin: f64,
+    /// Sampled joint limits are tightened by this fraction so the dense trajectory keeps the
+    /// true limits between samples.
+    pub limit_backoff: f64,
+    /// Sharpness ρ of the Kreisselmeier–Steinhauser aggregation of each constraint's samples
+    /// (per phase and kind) into one smooth constraint; conservative by ≤ ln(N)/ρ.
+    pub aggregation: f64,
+    /// Constraint samples per phase.
+    pub samples_per_phase: usize,
+    /// Integration intervals of the slide.
+    pub slide_intervals: usize,
+    /// Weight of the joint-effort term (s).
+    pub effort_weight: f64,
+    /// Output sampling rate (Hz); 500 is the paper's control rate.
+    pub rate: f64,
+    /// Relative perturbation for the μ and normal-force sensitivity (0.05 = ±5 %).
+    pub sensitivity_delta: f64,
+    /// A plan whose forward check misses by more than this (mm) is rejected.
+    pub forward_tolerance_mm: f64,
+    /// … or by more than this (deg).
+    pub forward_tolerance_deg: f64,
+    /// Number of object headings tried as initial guesses.
+    pub headings: usize,
+    /// At most this many initial guesses go to the SQP (least violating first).
+    pub max_starts: usize,
+    /// SQP settings.
+    pub sqp: SqpOptions,
+}
+
+impl Default for PlannerOptions {
+    fn default() -> Self {
+        Self {
+            objective: Objective::Time,
+            margin: 0.1,
+            limit_backoff: 0.0,
+            aggregation: 40.0,
+            samples_per_phase: 40,
+            slide_intervals: 200,
+            effort_weight: 1e-3,
+            rate: 500.0,
+            sensitivity_delta: 0.05,
+            forward_tolerance_mm: 0.5,
+            forward_tolerance_deg: 0.5,
+            headings: 8,
+            max_starts: 6,
+            sqp: SqpOptions::default(),
+        }
+    }
+}
+
+/// A planning request: the grasp now and the grasp wanted (body frame, m, m, rad).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// `r_f,initᴮ`.
+    pub r_init: Vector3<f64>,
+    /// `r_f,goalᴮ`.
+    pub r_goal: Vector3<f64>,
+    /// Object and gripper (μ here is the planning μ).
+    pub params: PinchParams,
+    /// The arm.
+    pub arm: ArmConfig,
+    /// Settings.
+    pub options: PlannerOptions,
+}
+
+/// One output sample of a plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanSample {
+    /// Time (s).
+    pub t: f64,
+    /// Phase.
+    pub phase: Phase,
+    /// Object pose `q_o`.
+    pub q_o: Vector3<f64>,
+    /// Hand (contact centre) pose `q_f`.
+    pub q_f: Vector3<f64>,
+    /// Planned grasp `r_fᴮ`.
+    pub r_b: Vector3<f64>,
+    /// Joint positions, velocities, accelerations.
+    pub joints: JointState,
+    /// Friction utilization (sticking phases).
+    pub utilization: Option<f64>,
+}
+
+/// The forward check's verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ForwardCheck {
+    /// Final grasp reached by the model under the planned hand motion.
+    pub final_r_b: [f64; 3],
+    /// Distance to the goal (mm).
+    pub error_mm: f64,
+    /// Orientation error (deg).
+    pub error_deg: f64,
+}
+
+/// Final-grasp errors when the world differs from the plan.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sensitivity {
+    /// Relative perturbation δ.
+    pub delta: f64,
+    /// Forward check at μ(1−δ): (mm, deg), or why it failed.
+    pub mu_minus: std::result::Result<ForwardCheck, String>,
+    /// At μ(1+δ).
+    pub mu_plus: std::result::Result<ForwardCheck, String>,
+    /// `∂r_final/∂μ` by central difference (m, m, rad per unit μ), if both ran.
+    pub d_r_final_d_mu: Option<[f64; 3]>,
+    /// With both normal forces scaled by (1−δ) (spring S scaled).
+    pub normal_minus: std::result::Result<ForwardCheck, String>,
+    /// … by (1+δ).
+    pub normal_plus: std::result::Result<ForwardCheck, String>,
+}
+
+/// A plan.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The request.
+    pub request: PlanRequest,
+    /// The design variables found.
+    pub vars: DesignVars,
+    /// SQP status (always `Converged` for a returned plan).
+    pub status: SqpStatus,
+    /// SQP iterations (of the successful start).
+    pub iterations: usize,
+    /// Objective and constraint evaluations, all starts.
+    pub evaluations: usize,
+    /// Initial guesses tried.
+    pub starts: usize,
+    /// Objective value.
+    pub objective_value: f64,
+    /// Planning time (ms).
+    pub solve_ms: f64,
+    /// Highest friction utilization in the sticking phases (dense samples).
+    pub max_utilization: f64,
+    /// Highest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max on the dense samples.
+    pub max_joint_ratio: [f64; 2],
+    /// Samples at `options.rate`.
+    pub samples: Vec<PlanSample>,
+    /// The forward check at the planning μ.
+    pub forward: ForwardCheck,
+    /// Friction and normal-force sensitivity.
+    pub sensitivity: Sensitivity,
+    profile: SlideProfile,
+}
+
+impl Plan {
+    /// The planned motion.
+    pub fn trajectory(&self) -> Trajectory<'_> {
+        Trajectory::new(
+            &self.profile,
+            &self.request.r_init,
+            &self.request.r_goal,
+            self.vars,
+        )
+    }
+}
+
+/// The hand motion of a plan followed by a hold at rest, for executing it.
+struct WithHold<'a> {
+    traj: &'a Trajectory<'a>,
+    hold: f64,
+}
+
+impl HandTrajectory for WithHold<'_> {
+    fn knots(&self) -> Vec<f64> {
+        let mut k = self.traj.knots();
+        k.push(k[3] + self.hold);
+        k
+    }
+
+    fn state(&self, piece: usize, t: f64) -> HandState {
+        if piece < 3 {
+            self.traj.state(piece, t)
+        } else {
+            let end = self.traj.state(2, self.traj.total());
+            HandState {
+                q: end.q,
+                qd: Vector3::zeros(),
+                qdd: Vector3::zeros(),
+            }
+        }
+    }
+}
+
+/// Constraint samples grouped by (phase, kind), each group aggregated into one smooth
+/// constraint by the Kreisselmeier–Steinhauser function
+/// `KS(v) = max v + ln Σ exp(ρ(vₖ − max v)) / ρ ≥ max v` (conservative by at most ln N / ρ).
+struct Collector {
+    rho: f64,
+    groups: Vec<Group>,
+    labels: bool,
+    phase: usize,
+    slot: usize,
+}
+
+#[derive(Default)]
+struct Group {
+    values: Vec<f64>,
+    worst: f64,
+    label: String,
+}
+
+const SLOTS: usize = 24;
+
+impl Collector {
+    fn new(rho: f64, labels: bool) -> Self {
+        Self {
+            rho,
+            groups: (0..3 * SLOTS)
+                .map(|_| Group {
+                    worst: f64::NEG_INFINITY,
+                    ..Group::default()
+                })
+                .collect(),
+            labels,
+            phase: 0,
+            slot: 0,
+        }
+    }
+
+    fn begin(&mut self, phase: Phase) {
+        self.phase = phase as usize;
+        self.slot = 0;
+    }
+
+    fn push(&mut self, v: f64, label: impl FnOnce() -> String) {
+        let g = &mut self.groups[self.phase * SLOTS + self.slot];
+        self.slot += 1;
+        g.values.push(v);
+        if v > g.worst {
+            g.worst = v;
+            if self.labels {
+                g.label = label();
+            }
+        }
+    }
+
+    fn finish(self) -> (Vec<f64>, Vec<String>) {
+        let mut values = Vec::new();
+        let mut labels = Vec::new();
+        for g in self.groups.into_iter().filter(|g| !g.values.is_empty()) {
+            let sum: f64 = g
+                .values
+                .iter()
+                .map(|v| (self.rho * (v - g.worst)).exp())
+                .sum();
+            values.push(g.worst + sum.ln() / self.rho);
+            labels.push(g.label);
+        }
+        (values, labels)
+    }
+}
+
+struct Problem<'a> {
+    req: &'a PlanRequest,
+    arm: Planar3R,
+    profile: &'a SlideProfile,
+    gls_init: GraspLimitSurface,
+    gls_goal: GraspLimitSurface,
+    m: Matrix3<f64>,
+    g: Vector3<f64>,
+}
+
+const JOINT: [&str; 3] = ["q1 (WAM joint 1)", "q2 (WAM joint 4)", "q3 (WAM joint 6)"];
+
+impl Problem<'_> {
+    /// Friction utilization of the sticking wrench, in the body frame.
+    fn utilization(
+        &self,
+        gls: &GraspLimitSurface,
+        q_o: &Vector3<f64>,
+        qdd_o: &Vector3<f64>,
+    ) -> Result<f64> {
+        let w = self.m * qdd_o - self.g;
+        let (s, c) = q_o.z.sin_cos();
+        let w_body = Vector3::new(c * w.x + s * w.y, -s * w.x + c * w.y, w.z);
+        Ok(gls.utilization(&w_body)?.s)
+    }
+
+    fn evaluate_labelled(&self, x: &[f64], labels: bool) -> Result<(f64, Vec<f64>, Vec<String>)> {
+        let vars = DesignVars::from_slice(x);
+        let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
+        let o = &self.req.options;
+        let cfg = self.arm.config();
+        let b = 1.0 - o.limit_backoff;
+        let [l1, l2, _] = cfg.links;
+        let mut col = Collector::new(o.aggregation, labels);
+        let n = o.samples_per_phase.max(2);
+        let n_slide = self.profile.intervals();
+        let stride = (n_slide / n).max(1);
+        let mut points = Vec::new();
+        for k in 0..=n {
+            points.push((
+                traj.point(Phase::Stick1, vars.t1 * k as f64 / n as f64),
+                vars.t1 / n as f64,
+            ));
+        }
+        for k in (0..=n_slide)
+            .step_by(stride)
+            .chain(std::iter::once(n_slide))
+        {
+            points.push((traj.slide_node(k), vars.t2 / n as f64));
+        }
+        for k in 0..=n {
+            points.push((
+                traj.point(
+                    Phase::Stick2,
+                    vars.t1 + vars.t2 + vars.t3 * k as f64 / n as f64,
+                ),
+                vars.t3 / n as f64,
+            ));
+        }
+        let mut effort = 0.0;
+        let mut q_ref = self
+            .arm
+            .joint_state_relaxed(&points[0].0.hand, &Vector3::zeros())
+            .q;
+        for (p, dt) in &points {
+            col.begin(p.phase);
+            let t = p.t;
+            let ph = p.phase.name();
+            let d = self.arm.wrist_distance(&p.hand.q);
+            col.push(d / (l1 + l2) - 0.995, || {
+                format!("reach at t = {t:.3} s ({ph}): wrist within 0.995 (l1 + l2)")
+            });
+            col.push(((l1 - l2).abs() * 1.005 - d) / (l1 + l2), || {
+                format!("reach at t = {t:.3} s ({ph}): wrist beyond |l1 - l2|")
+            });
+            let js = self.arm.joint_state_relaxed(&p.hand, &q_ref);
+            q_ref = js.q;
+            for (i, joint) in JOINT.iter().enumerate() {
+                let range = cfg.q_max[i] - cfg.q_min[i];
+                col.push((js.q[i] - cfg.q_max[i]) / range, || {
+                    format!(
+                        "{} position at t = {t:.3} s ({ph}) <= {} rad",
+                        joint, cfg.q_max[i]
+                    )
+                });
+                col.push((cfg.q_min[i] - js.q[i]) / range, || {
+                    format!(
+                        "{} position at t = {t:.3} s ({ph}) >= {} rad",
+                        joint, cfg.q_min[i]
+                    )
+                });
+                let vr = js.qd[i] / (b * cfg.qd_max[i]);
+                col.push(vr - 1.0, || {
+                    format!(
+                        "{} speed at t = {t:.3} s ({ph}) <= {} rad/s (Table I)",
+                        joint, cfg.qd_max[i]
+                    )
+                });
+                col.push(-vr - 1.0, || {
+                    format!(
+                        "{} speed at t = {t:.3} s ({ph}) >= -{} rad/s (Table I)",
+                        joint, cfg.qd_max[i]
+                    )
+                });
+                let ar = js.qdd[i] / (b * cfg.qdd_max[i]);
+                col.push(ar - 1.0, || {
+                    format!(
+                        "{} acceleration at t = {t:.3} s ({ph}) <= {} rad/s^2 (Table I)",
+                        joint, cfg.qdd_max[i]
+                    )
+                });
+                col.push(-ar - 1.0, || {
+                    format!(
+                        "{} acceleration at t = {t:.3} s ({ph}) >= -{} rad/s^2 (Table I)",
+                        joint, cfg.qdd_max[i]
+                    )
+                });
+                effort += (js.qdd[i] / cfg.qdd_max[i]).powi(2) * dt;
+            }
+            let gls = match p.phase {
+                Phase::Stick1 => Some(&self.gls_init),
+                Phase::Stick2 => Some(&self.gls_goal),
+                Phase::Slide => None,
+            };
+            if let Some(gls) = gls {
+                let s = self.utilization(gls, &p.q_o, &p.qdd_o)?;
+                col.push(s / (1.0 - o.margin) - 1.0, || {
+                    format!(
+                        "friction utilization at t = {t:.3} s ({ph}) <= 1 - margin = {}",
+                        1.0 - o.margin
+                    )
+                });
+            }
+        }
+        let total = vars.t1 + vars.t2 + vars.t3;
+        let f = o.effort_weight * effort
+            + match o.objective {
+                Objective::Time => total,
+                Objective::Robust => vars.t2 + 0.05 * (vars.t1 + vars.t3),
+            };
+        let (values, labels) = col.finish();
+        Ok((f, values, labels))
+    }
+}
+
+impl Nlp for Problem<'_> {
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
+        let (f, c, _) = self.evaluate_labelled(x, false)?;
+        Ok((f, c))
+    }
+}
+
+fn validate(req: &PlanRequest) -> Result<()> {
+    check::finite_all("init", req.r_init.as_slice())?;
+    check::finite_all("goal", req.r_goal.as_slice())?;
+    req.params.validate()?;
+    req.arm.validate()?;
+    let o = &req.options;
+    check::non_negative("margin", o.margin)?;
+    if o.margin >= 1.0 {
+        return Err(Error::InvalidInput {
+            field: "margin".into(),
+            value: format!("{}", o.margin),
+            limit: "< 1".into(),
+        });
+    }
+    check::positive("rate", o.rate)?;
+    check::positive("sensitivity_delta", o.sensitivity_delta)?;
+    for (name, r) in [("init", &req.r_init), ("goal", &req.r_goal)] {
+        let gamma = r.xy().norm();
+        if gamma > req.params.gamma_max() {
+            return Err(Error::InvalidInput {
+                field: name.into(),
+                value: format!("[{:.4}, {:.4}] m (gamma = {gamma:.4} m)", r.x, r.y),
+                limit: format!(
+                    "gamma <= gamma_max = {:.4} m (eq. 38): beyond it the plate falls out of the pinch",
+                    req.params.gamma_max()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn bounds_and_scale() -> ([f64; 15], [f64; 15], [f64; 15]) {
+    let pos = |lo: f64, hi: f64, th: f64| [lo, lo, -th, hi, hi, th];
+    let p = pos(-2.0, 2.0, 20.0);
+    let v = pos(-5.0, 5.0, 40.0);
+    let lower = [
+        p[0], p[1], p[2], p[0], p[1], p[2], v[0], v[1], v[2], 0.03, 0.03, p[0], p[1], p[2], 0.03,
+    ];
+    let upper = [
+        p[3], p[4], p[5], p[3], p[4], p[5], v[3], v[4], v[5], 3.0, 3.0, p[3], p[4], p[5], 3.0,
+    ];
+    let scale = [
+        0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 1.0, 1.0, 5.0, 0.2, 0.1, 0.1, 0.1, 1.0, 0.2,
+    ];
+    (lower, upper, scale)
+}
+
+/// Runs the forward check of `traj` in a world with parameters `params`.
+fn forward_check(
+    traj: &Trajectory<'_>,
+    params: PinchParams,
+    r_init: &Vector3<f64>,
+    r_goal: &Vector3<f64>,
+) -> Result<ForwardCheck> {
+    let model = PinchGrasp::new(params)?;
+    let hand = WithHold { traj, hold: 0.1 };
+    let opts = IntegratorOptions {
+        step: 1e-4,
+        sample_interval: 0.01,
+    };
+    let sim = simulate(&model, &hand, r_init, &opts)?;
+    let r = sim.final_r_b;
+    let d = r - r_goal;
+    let dth = (d.z + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    Ok(ForwardCheck {
+        final_r_b: [r.x, r.y, r.z],
+        error_mm: 1e3 * d.xy().norm(),
+        error_deg: dth.abs().to_degrees(),
+    })
+}
+
+/// Plans the regrasp. Errors name the binding constraint when no plan exists.
+pub fn plan(req: &PlanRequest) -> Result<Plan> {
+    let start = Instant::now();
+    validate(req)?;
+    let o = req.options;
+    let model = PinchGrasp::new(req.params)?;
+    let profile = SlideProfile::new(&model, &req.r_init, &req.r_goal, o.slide_intervals)?;
+    let arm = Planar3R::new(req.arm.clone())?;
+    let problem = Problem {
+        req,
+        arm: arm.clone(),
+        profile: &profile,
+        gls_init: model.limit_surface(&req.r_init.xy(), req.r_init.z)?,
+        gls_goal: model.limit_surface(&req.r_goal.xy(), req.r_goal.z)?,
+        m: model.mass_matrix(),
+        g: model.gravity(),
+    };
+    let p = &req.params;
+    let sum_n = p.f_n1().abs() + p.f_n2();
+    let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
+    let alpha_limit = 0.25 * (1.0 - o.margin) * p.c * p.a * p.mu * sum_n / p.inertia;
+    let [l1, l2, _] = req.arm.links;
+    let home = Vector3::new(req.arm.base[0] + 0.75 * (l1 + l2), req.arm.base[1], 0.0);
+    let mut guesses = Vec::new();
+    for t2 in [0.15, 0.25] {
+        guesses.extend(candidates(
+            &profile,
+            &req.r_init,
+            &req.r_goal,
+            &GuessSettings {
+                t2,
+                accel_limit,
+                alpha_limit,
+                home,
+                headings: o.headings.max(1),
+            },
+        ));
+    }
+    // try the least-violating starts first
+    let mut scored: Vec<(f64, DesignVars)> = guesses
+        .drain(..)
+        .filter_map(|g| {
+            problem
+                .evaluate(&g.to_vec())
+                .ok()
+                .map(|(_, c)| (c.iter().fold(0.0f64, |m, &v| m.max(v)), g))
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (lower, upper, scale) = bounds_and_scale();
+    let mut evaluations = 0;
+    let mut best: Option<sqp::SqpReport> = None;
+    let mut starts = 0;
+    for (_, g) in scored.iter().take(o.max_starts) {
+        starts += 1;
+        if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
+            let (_, c, labels) = problem.evaluate_labelled(&g.to_vec(), true)?;
+            let mut idx: Vec<usize> = (0..c.len()).collect();
+            idx.sort_by(|&a, &b| c[b].total_cmp(&c[a]));
+            eprintln!("start {starts}: {:?}", g);
+            for &j in idx.iter().take(8) {
+                eprintln!("  {:+.3} {}", c[j], labels[j]);
+            }
+        }
+        // a start whose subproblems break down is abandoned, not the whole plan
+        let Ok(rep) = sqp::solve(&problem, &g.to_vec(), &lower, &upper, &scale, &o.sqp) else {
+            continue;
+        };
+        evaluations += rep.evaluations;
+        // a feasible end point is a plan even if optimality was not proven in time
+        let done = rep.max_violation <= o.sqp.feasibility_tol;
+        let better = match &best {
+            None => true,
+            Some(b) => rep.max_violation < b.max_violation,
+        };
+        if better {
+            best = Some(rep);
+        }
+        if done {
+            break;
+        }
+    }
+    let rep = best.ok_or_else(|| Error::SolverFailed {
+        solver: "planner",
+        status: "no initial guess could be evaluated".into(),
+    })?;
+    if rep.max_violation > o.sqp.feasibility_tol {
+        let (_, c, labels) = problem.evaluate_labelled(&rep.x, true)?;
+        let j = (0..c.len())
+            .max_by(|&a, &b| c[a].total_cmp(&c[b]))
+            .unwrap_or(0);
+        return Err(Error::Infeasible {
+            binding: labels.get(j).cloned().unwrap_or_default(),
+            violation: c[j].max(0.0),
+        });
+    }
+    let vars = DesignVars::from_slice(&rep.x);
+    let traj = Trajectory::new(&profile, &req.r_init, &req.r_goal, vars);
+    // dense resampling at the output rate
+    let total = traj.total();
+    let n = (total * o.rate).ceil() as usize;
+    let mut samples = Vec::with_capacity(n + 1);
+    let mut q_ref: Option<Vector3<f64>> = None;
+    let mut max_util = 0.0f64;
+    let mut ratio = [0.0f64; 2];
+    for k in 0..=n {
+        let t = (k as f64 / o.rate).min(total);
+        let phase = traj.phase_at(t);
+        let pt = traj.point(phase, t);
+        let js = arm.joint_state(&pt.hand, q_ref.as_ref())?;
+        q_ref = Some(js.q);
+        let utilization = match phase {
+            Phase::Stick1 => Some(problem.utilization(&problem.gls_init, &pt.q_o, &pt.qdd_o)?),
+            Phase::Stick2 => Some(problem.utilization(&problem.gls_goal, &pt.q_o, &pt.qdd_o)?),
+            Phase::Slide => None,
+        };
+        if let Some(u) = utilization {
+            max_util = max_util.max(u);
+        }
+        for i in 0..3 {
+            ratio[0] = ratio[0].max(js.qd[i].abs() / req.arm.qd_max[i]);
+            ratio[1] = ratio[1].max(js.qdd[i].abs() / req.arm.qdd_max[i]);
+        }
+        samples.push(PlanSample {
+            t,
+            phase,
+            q_o: pt.q_o,
+            q_f: pt.hand.q,
+            r_b: pt.r_b,
+            joints: js,
+            utilization,
+        });
+        if t >= total {
+            break;
+        }
+    }
+    let forward = forward_check(&traj, req.params, &req.r_init, &req.r_goal)?;
+    if forward.error_mm > o.forward_tolerance_mm || forward.error_deg > o.forward_tolerance_deg {
+        return Err(Error::ForwardCheckFailed {
+            error_mm: forward.error_mm,
+            error_deg: forward.error_deg,
+            limit_mm: o.forward_tolerance_mm,
+            limit_deg: o.forward_tolerance_deg,
+        });
+    }
+    let dlt = o.sensitivity_delta;
+    let run = |params: PinchParams| {
+        forward_check(&traj, params, &req.r_init, &req.r_goal).map_err(|e| e.to_string())
+    };
+    let mu_minus = run(PinchParams {
+        mu: p.mu * (1.0 - dlt),
+        ..*p
+    });
+    let mu_plus = run(PinchParams {
+        mu: p.mu * (1.0 + dlt),
+        ..*p
+    });
+    let d_r_final_d_mu = match (&mu_minus, &mu_plus) {
+        (Ok(a), Ok(b)) => {
+            Some([0, 1, 2].map(|i| (b.final_r_b[i] - a.final_r_b[i]) / (2.0 * dlt * p.mu)))
+        }
+        _ => None,
+    };
+    let sensitivity = Sensitivity {
+        delta: dlt,
+        mu_minus,
+        mu_plus,
+        d_r_final_d_mu,
+        normal_minus: run(PinchParams {
+            s: p.s * (1.0 - dlt),
+            ..*p
+        }),
+        normal_plus: run(PinchParams {
+            s: p.s * (1.0 + dlt),
+            ..*p
+        }),
+    };
+    Ok(Plan {
+        request: req.clone(),
+        vars,
+        status: rep.status,
+        iterations: rep.iterations,
+        evaluations,
+        starts,
+        objective_value: rep.objective,
+        solve_ms: start.elapsed().as_secs_f64() * 1e3,
+        max_utilization: max_util,
+        max_joint_ratio: ratio,
+        samples,
+        forward,
+        sensitivity,
+        profile,
+    })
+}
+
+/// The largest μ in `[lo, hi]` for which the regrasp plans, by bisection to `tol`; `None` if
+/// even `lo` is infeasible. Returns the μ and the planner's verdict just above it.
+pub fn max_feasible_mu(
+    req: &PlanRequest,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+) -> Result<(Option<f64>, Option<String>)> {
+    check::positive("max-mu lower bound", lo)?;
+    check::greater_than("max-mu upper bound", hi, "lower bound", lo)?;
+    let feasible = |mu: f64| -> std::result::Result<(), String> {
+        let r = PlanRequest {
+            params: PinchParams { mu, ..req.params },
+            ..req.clone()
+        };
+        plan(&r).map(|_| ()).map_err(|e| e.to_string())
+    };
+    if let Err(e) = feasible(lo) {
+        return Ok((None, Some(e)));
+    }
+    if feasible(hi).is_ok() {
+        return Ok((Some(hi), None));
+    }
+    let (mut a, mut b) = (lo, hi);
+    let mut why = None;
+    while b - a > tol {
+        let mid = 0.5 * (a + b);
+        match feasible(mid) {
+            Ok(()) => a = mid,
+            Err(e) => {
+                b = mid;
+                why = Some(e);
+            }
+        }
+    }
+    Ok((Some(a), why))
+}

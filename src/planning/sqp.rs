@@ -1,0 +1,455 @@
+//! A small SQP for smooth inequality-constrained problems, with clarabel solving the QPs.
+//!
+//! Problem: `min f(x)` s.t. `c(x) ≤ 0`, `lb ≤ x ≤ ub`, in scaled variables `z = x / scale`.
+//! Each iteration linearises (forward-difference gradients and Jacobian), solves the elastic
+//! QP `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
+//! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
+//! `f + ρ Σ max(0, cⱼ)`. B is a damped-BFGS approximation of the Lagrangian Hessian. The
+//! elastic slack `t` keeps an infeasible linearisation solvable, so a problem without a
+//! feasible point ends with its least violation and the constraint that binds, not a stall.
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+
+/// A problem for [`solve`].
+pub trait Nlp {
+    /// Objective and constraint values `c(x)` (feasible where every `cⱼ ≤ 0`).
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)>;
+}
+
+/// Settings of the SQP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqpOptions {
+    /// Iteration limit.
+    pub max_iterations: usize,
+    /// A point is feasible when `max cⱼ ≤ feasibility_tol`.
+    pub feasibility_tol: f64,
+    /// Converged when a feasible step's ∞-norm (scaled) is below this.
+    pub step_tol: f64,
+    /// Forward-difference step in scaled variables.
+    pub fd_step: f64,
+    /// Constraints with `cⱼ < −active_window` are left out of the QP.
+    pub active_window: f64,
+    /// Initial trust-region radius (scaled).
+    pub initial_radius: f64,
+    /// Give up as infeasible when still violating by more than `abandon_violation` after
+    /// `abandon_after` iterations (a start stuck in a locally infeasible basin).
+    pub abandon_after: usize,
+    /// See `abandon_after`.
+    pub abandon_violation: f64,
+}
+
+impl Default for SqpOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 150,
+            feasibility_tol: 1e-4,
+            step_tol: 1e-6,
+            fd_step: 1e-7,
+            active_window: 0.3,
+            initial_radius: 0.25,
+            abandon_after: 40,
+            abandon_violation: 0.05,
+        }
+    }
+}
+
+/// How the SQP ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SqpStatus {
+    /// Feasible and no further progress: a KKT point to the tolerances.
+    Converged,
+    /// Stalled at a point that violates the constraints (least ℓ₁ violation found).
+    Infeasible,
+    /// Ran out of iterations.
+    MaxIterations,
+}
+
+/// The SQP's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SqpReport {
+    /// Final point (physical units).
+    pub x: Vec<f64>,
+    /// Objective there.
+    pub objective: f64,
+    /// `max(0, max cⱼ)` there.
+    pub max_violation: f64,
+    /// Index of the most violated (or, if feasible, the most active) constraint.
+    pub binding: usize,
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Function evaluations (each gives f and c).
+    pub evaluations: usize,
+    /// Status.
+    pub status: SqpStatus,
+}
+
+/// An objective-and-constraints evaluation in scaled variables.
+type EvalFn<'a> = dyn FnMut(&DVector<f64>) -> Result<(f64, DVector<f64>)> + 'a;
+
+struct Point {
+    z: DVector<f64>,
+    f: f64,
+    c: DVector<f64>,
+}
+
+fn violation(c: &DVector<f64>) -> f64 {
+    c.iter().fold(0.0f64, |m, &v| m.max(v))
+}
+
+fn l1_violation(c: &DVector<f64>) -> f64 {
+    c.iter().map(|&v| v.max(0.0)).sum()
+}
+
+/// Solves `nlp` from `x0` (physical units) with bounds and per-variable scales.
+pub fn solve(
+    nlp: &dyn Nlp,
+    x0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    scale: &[f64],
+    opts: &SqpOptions,
+) -> Result<SqpReport> {
+    let n = x0.len();
+    let sc = DVector::from_column_slice(scale);
+    let lb = DVector::from_column_slice(lower).component_div(&sc);
+    let ub = DVector::from_column_slice(upper).component_div(&sc);
+    let mut evaluations = 0usize;
+    let mut eval = |z: &DVector<f64>| -> Result<(f64, DVector<f64>)> {
+        evaluations += 1;
+        let x: Vec<f64> = z.component_mul(&sc).iter().copied().collect();
+        let (f, c) = nlp.evaluate(&x)?;
+        if !f.is_finite() || c.iter().any(|v| !v.is_finite()) {
+            return Err(Error::SolverFailed {
+                solver: "SQP",
+                status: "objective or constraint not finite".into(),
+            });
+        }
+        Ok((f, DVector::from_vec(c)))
+    };
+    let z0 = DVector::from_column_slice(x0).component_div(&sc);
+    let z0 = z0.zip_zip_map(&lb, &ub, |z, l, u| z.clamp(l, u));
+    let (f0, c0) = eval(&z0)?;
+    let m = c0.len();
+    let mut cur = Point {
+        z: z0,
+        f: f0,
+        c: c0,
+    };
+    let mut b = DMatrix::<f64>::identity(n, n);
+    let mut rho = 100.0f64;
+    let mut merit_rho = rho;
+    let mut radius = opts.initial_radius;
+    let mut iterations = 0;
+    let mut status = SqpStatus::MaxIterations;
+    let mut history: Vec<f64> = Vec::new();
+    // gradient and Jacobian at the current point
+    let derivs = |p: &Point, eval: &mut EvalFn<'_>| -> Result<(DVector<f64>, DMatrix<f64>)> {
+        let mut g = DVector::zeros(n);
+        let mut jac = DMatrix::zeros(m, n);
+        for i in 0..n {
+            let mut h = opts.fd_step;
+            if p.z[i] + h > ub[i] {
+                h = -h;
+            }
+            let mut zp = p.z.clone();
+            zp[i] += h;
+            let (fp, cp) = match eval(&zp) {
+                Ok(v) => v,
+                Err(_) => {
+                    h = -h;
+                    zp[i] = p.z[i] + h;
+                    eval(&zp)?
+                }
+            };
+            g[i] = (fp - p.f) / h;
+            jac.set_column(i, &((cp - &p.c) / h));
+        }
+        Ok((g, jac))
+    };
+    let (mut g, mut jac) = derivs(&cur, &mut eval)?;
+    while iterations < opts.max_iterations {
+        iterations += 1;
+        if iterations > opts.abandon_after && violation(&cur.c) > opts.abandon_violation {
+            status = SqpStatus::Infeasible;
+            break;
+        }
+        let active: Vec<usize> = (0..m).filter(|&j| cur.c[j] > -opts.active_window).collect();
+        let qp = match solve_qp(&b, &g, &jac, &cur.c, &active, rho, radius, &cur.z, &lb, &ub) {
+            Ok(qp) => qp,
+            Err(e) => {
+                // A badly conditioned subproblem: restart the Hessian model, shrink the region.
+                if radius < 1e-8 {
+                    return Err(e);
+                }
+                b = DMatrix::identity(n, n);
+                radius *= 0.5;
+                continue;
+            }
+        };
+        let p = qp.step;
+        if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
+            eprintln!(
+                "sqp {iterations:3}: f = {:.6} viol = {:.3e} |p| = {:.3e} radius = {:.3e} rho = {:.1e} active = {}",
+                cur.f,
+                violation(&cur.c),
+                p.amax(),
+                radius,
+                rho,
+                active.len()
+            );
+        }
+        // multipliers and penalty
+        let mut lam_new = DVector::zeros(m);
+        for (k, &j) in active.iter().enumerate() {
+            lam_new[j] = qp.multipliers[k];
+        }
+        // ℓ₁ penalty: the merit's weight must exceed the multipliers; the QP's own weight rises
+        // only when its elastic slack stays in use (the linearisation is infeasible in the box).
+        let lam_max = lam_new.amax();
+        if merit_rho < 1.1 * lam_max {
+            merit_rho = 2.0 * lam_max;
+        }
+        if qp.slack > 1e-9 && rho < 1e6 {
+            rho *= 3.0;
+        }
+        merit_rho = merit_rho.max(rho);
+        let model_viol: f64 = (0..m)
+            .map(|j| (cur.c[j] + jac.row(j).dot(&p.transpose())).max(0.0))
+            .sum();
+        let pred = merit_rho * l1_violation(&cur.c)
+            - (g.dot(&p) + 0.5 * p.dot(&(&b * &p)) + merit_rho * model_viol);
+        let step_norm = p.amax();
+        let feasible = violation(&cur.c) <= opts.feasibility_tol;
+        let model_decrease = -(g.dot(&p) + 0.5 * p.dot(&(&b * &p)));
+        if step_norm < opts.step_tol
+            || (feasible
+                && model_viol <= opts.feasibility_tol
+                && model_decrease <= 1e-9 * (1.0 + cur.f.abs()))
+        {
+            status = if feasible {
+                SqpStatus::Converged
+            } else {
+                SqpStatus::Infeasible
+            };
+            break;
+        }
+        if pred <= 0.0 {
+            // rows left out of the QP predict a loss: shrink the region and retry
+            radius = 0.5 * step_norm;
+            if radius < 1e-10 {
+                status = SqpStatus::Infeasible;
+                break;
+            }
+            continue;
+        }
+        let merit_cur = cur.f + merit_rho * l1_violation(&cur.c);
+        let z_new = &cur.z + &p;
+        let accepted = match eval(&z_new) {
+            Ok((f_new, c_new)) => {
+                let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new));
+                let ratio = ared / pred.max(1e-300);
+                if ratio > 0.75 && step_norm > 0.9 * radius {
+                    radius = (2.0 * radius).min(4.0);
+                } else if ratio < 0.25 {
+                    radius = 0.5 * step_norm.max(1e-12);
+                }
+                if ratio > 0.05 {
+                    Some((
+                        Point {
+                            z: z_new,
+                            f: f_new,
+                            c: c_new,
+                        },
+                        p.clone(),
+                    ))
+                } else {
+                    // Second-order correction (against the Maratos effect): re-solve the QP
+                    // with the linearisation shifted by the curvature seen along p.
+                    let c_soc = &c_new - &jac * &p;
+                    let soc =
+                        solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
+                            .ok()
+                            .and_then(|qp2| {
+                                let z2 = &cur.z + &qp2.step;
+                                let (f2, c2) = eval(&z2).ok()?;
+                                let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
+                                (ared2 / pred.max(1e-300) > 0.05).then_some((
+                                    Point {
+                                        z: z2,
+                                        f: f2,
+                                        c: c2,
+                                    },
+                                    qp2.step,
+                                ))
+                            });
+                    if soc.is_none() {
+                        radius = radius.min(0.5 * step_norm.max(1e-12));
+                    }
+                    soc
+                }
+            }
+            Err(_) => {
+                radius = 0.25 * step_norm;
+                None
+            }
+        };
+        if let Some((next, p)) = accepted {
+            let (g_new, jac_new) = derivs(&next, &mut eval)?;
+            // damped BFGS on the Lagrangian gradient
+            let grad_l_old = &g + jac.transpose() * &lam_new;
+            let grad_l_new = &g_new + jac_new.transpose() * &lam_new;
+            let s = &p;
+            let mut y = grad_l_new - grad_l_old;
+            let bs = &b * s;
+            let sbs = s.dot(&bs);
+            let sy = s.dot(&y);
+            if sbs > 1e-300 {
+                if sy < 0.2 * sbs {
+                    let theta = 0.8 * sbs / (sbs - sy);
+                    y = &y * theta + &bs * (1.0 - theta);
+                }
+                let sy = s.dot(&y);
+                if sy > 1e-300 {
+                    b += &y * y.transpose() / sy - &bs * bs.transpose() / sbs;
+                }
+            }
+            cur = next;
+            g = g_new;
+            jac = jac_new;
+            // feasible and the objective has stopped moving over five accepted steps
+            if violation(&cur.c) <= opts.feasibility_tol {
+                history.push(cur.f);
+                let k = history.len();
+                if k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs()) {
+                    status = SqpStatus::Converged;
+                    break;
+                }
+            } else {
+                history.clear();
+            }
+        } else if radius < 1e-10 {
+            status = if violation(&cur.c) <= opts.feasibility_tol {
+                SqpStatus::Converged
+            } else {
+                SqpStatus::Infeasible
+            };
+            break;
+        }
+    }
+    let binding = (0..m)
+        .max_by(|&a, &b| cur.c[a].total_cmp(&cur.c[b]))
+        .unwrap_or(0);
+    Ok(SqpReport {
+        x: cur.z.component_mul(&sc).iter().copied().collect(),
+        objective: cur.f,
+        max_violation: violation(&cur.c),
+        binding,
+        iterations,
+        evaluations,
+        status,
+    })
+}
+
+struct QpSolution {
+    step: DVector<f64>,
+    multipliers: Vec<f64>,
+    /// Σ t: how much of the linearised violation the QP could not remove.
+    slack: f64,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_qp(
+    b: &DMatrix<f64>,
+    g: &DVector<f64>,
+    jac: &DMatrix<f64>,
+    c: &DVector<f64>,
+    active: &[usize],
+    rho: f64,
+    radius: f64,
+    z: &DVector<f64>,
+    lb: &DVector<f64>,
+    ub: &DVector<f64>,
+) -> Result<QpSolution> {
+    let n = g.len();
+    let ma = active.len();
+    let nv = n + ma;
+    // P: upper triangle of blockdiag(B, 0)
+    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 0.5 * (b[(i, j)] + b[(j, i)]);
+            if v != 0.0 {
+                pi.push(i);
+                pj.push(j);
+                pv.push(v);
+            }
+        }
+    }
+    let p_mat = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
+    let mut q = g.iter().copied().collect::<Vec<_>>();
+    q.extend(std::iter::repeat_n(rho, ma));
+    // rows: Jp − t ≤ −c (ma), −t ≤ 0 (ma), p ≤ hi (n), −p ≤ −lo (n)
+    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rhs = Vec::with_capacity(2 * ma + 2 * n);
+    for (k, &j) in active.iter().enumerate() {
+        for i in 0..n {
+            let v = jac[(j, i)];
+            if v != 0.0 {
+                ai.push(k);
+                aj.push(i);
+                av.push(v);
+            }
+        }
+        ai.push(k);
+        aj.push(n + k);
+        av.push(-1.0);
+        rhs.push(-c[j]);
+    }
+    for k in 0..ma {
+        ai.push(ma + k);
+        aj.push(n + k);
+        av.push(-1.0);
+        rhs.push(0.0);
+    }
+    for i in 0..n {
+        let hi = radius.min(ub[i] - z[i]).max(0.0);
+        let lo = (-radius).max(lb[i] - z[i]).min(0.0);
+        ai.push(2 * ma + i);
+        aj.push(i);
+        av.push(1.0);
+        rhs.push(hi);
+        ai.push(2 * ma + n + i);
+        aj.push(i);
+        av.push(-1.0);
+        rhs.push(-lo);
+    }
+    let a_mat = CscMatrix::new_from_triplets(2 * ma + 2 * n, nv, ai, aj, av);
+    let cones = [SupportedConeT::NonnegativeConeT(2 * ma + 2 * n)];
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    let fail = |status: String| Error::SolverFailed {
+        solver: "clarabel (SQP subproblem)",
+        status,
+    };
+    let mut solver = DefaultSolver::new(&p_mat, &q, &a_mat, &rhs, &cones, settings)
+        .map_err(|e| fail(format!("setup: {e}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    if !matches!(
+        sol.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
+        return Err(fail(format!("{:?}", sol.status)));
+    }
+    Ok(QpSolution {
+        step: DVector::from_iterator(n, sol.x[..n].iter().copied()),
+        multipliers: sol.z[..ma].to_vec(),
+        slack: sol.x[n..].iter().map(|t| t.max(0.0)).sum(),
+    })
+}

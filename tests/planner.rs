@@ -1,0 +1,117 @@
+//! §VII/§IX-A: the planner finds the paper's repositioning regrasp; the plan keeps Table I's
+//! limits on the dense 500 Hz trajectory and the friction margin in its sticking phases, passes
+//! an independent forward check, is deterministic, and unreachable goals are errors naming the
+//! binding constraint.
+use nalgebra::Vector3;
+use slidegrasp::Error;
+use slidegrasp::arm::ArmConfig;
+use slidegrasp::pinch::PinchParams;
+use slidegrasp::planning::{Phase, PlanRequest, PlannerOptions, plan};
+
+fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
+    PlanRequest {
+        r_init: Vector3::new(init[0], init[1], init[2].to_radians()),
+        r_goal: Vector3::new(goal[0], goal[1], goal[2].to_radians()),
+        params: PinchParams {
+            mu,
+            ..PinchParams::default()
+        },
+        arm: ArmConfig::default(),
+        options: PlannerOptions::default(),
+    }
+}
+
+const REPOS: ([f64; 3], [f64; 3]) = ([-0.011, -0.022, 164.0], [0.0, 0.0, 180.0]);
+const TRANSLATION: ([f64; 3], [f64; 3]) = ([0.0, 0.0, 180.0], [0.015, 0.0, 180.0]);
+
+#[test]
+fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
+    for (init, goal) in [REPOS, TRANSLATION] {
+        let req = request(init, goal, 0.16);
+        let p = plan(&req).unwrap();
+        let cfg = &req.arm;
+        // dense 500 Hz samples cover the whole motion
+        let total = p.vars.t1 + p.vars.t2 + p.vars.t3;
+        assert!((p.samples.last().unwrap().t - total).abs() < 1e-12);
+        assert!(
+            p.samples
+                .windows(2)
+                .all(|w| w[1].t - w[0].t <= 1.0 / 500.0 + 1e-12)
+        );
+        for s in &p.samples {
+            for i in 0..3 {
+                assert!(
+                    s.joints.q[i] >= cfg.q_min[i] - 1e-9 && s.joints.q[i] <= cfg.q_max[i] + 1e-9,
+                    "q{} at {}",
+                    i + 1,
+                    s.t
+                );
+                assert!(
+                    s.joints.qd[i].abs() <= cfg.qd_max[i] * (1.0 + 1e-6),
+                    "qd{} = {} at {}",
+                    i + 1,
+                    s.joints.qd[i],
+                    s.t
+                );
+                assert!(
+                    s.joints.qdd[i].abs() <= cfg.qdd_max[i] * (1.0 + 1e-6),
+                    "qdd{} = {} at {}",
+                    i + 1,
+                    s.joints.qdd[i],
+                    s.t
+                );
+            }
+            if s.phase != Phase::Slide {
+                assert!(s.utilization.unwrap() <= 0.9 + 1e-6, "margin at {}", s.t);
+            }
+        }
+        assert!(p.max_joint_ratio[0] <= 1.0 + 1e-6 && p.max_joint_ratio[1] <= 1.0 + 1e-6);
+        // planned grasp ends at the goal, and the model driven by the hand agrees
+        let last = p.samples.last().unwrap();
+        assert!((last.r_b - req.r_goal).norm() < 1e-12);
+        assert!(
+            p.forward.error_mm < 0.1 && p.forward.error_deg < 0.1,
+            "{:?}",
+            p.forward
+        );
+        // the world at ±5 % μ misses by millimetres: report, and check its sign of effect
+        let minus = p.sensitivity.mu_minus.as_ref().unwrap();
+        let plus = p.sensitivity.mu_plus.as_ref().unwrap();
+        assert!(
+            minus.error_mm > 1.0 && plus.error_mm > 1.0,
+            "{minus:?} {plus:?}"
+        );
+    }
+}
+
+#[test]
+fn planning_is_deterministic() {
+    let req = request(TRANSLATION.0, TRANSLATION.1, 0.16);
+    let a = plan(&req).unwrap();
+    let b = plan(&req).unwrap();
+    assert_eq!(a.vars.to_vec(), b.vars.to_vec());
+    assert_eq!(a.iterations, b.iterations);
+}
+
+#[test]
+fn unreachable_goals_are_errors_naming_the_constraint() {
+    // beyond γ_max (eq. 38)
+    let e = plan(&request([0.0, 0.0, 180.0], [0.04, 0.0, 180.0], 0.16)).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("goal") && msg.contains("gamma_max"), "{msg}");
+    // the paper's measured μ = 0.34: the arm cannot decelerate past the friction in time
+    match plan(&request(REPOS.0, REPOS.1, 0.34)) {
+        Err(Error::Infeasible { binding, violation }) => {
+            assert!(violation > 0.01, "{violation}");
+            assert!(
+                binding.contains("WAM joint")
+                    || binding.contains("utilization")
+                    || binding.contains("reach"),
+                "{binding}"
+            );
+        }
+        other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
+    }
+    // no regrasp to make
+    assert!(plan(&request([0.01, 0.0, 180.0], [0.01, 0.0, 180.0], 0.16)).is_err());
+}
