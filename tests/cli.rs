@@ -211,3 +211,91 @@ fn out_file_is_not_overwritten_unless_forced() {
     assert_eq!(csv.lines().count(), 1 + 1490);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn plan_json_and_csv_for_the_section_ix_a_case() {
+    let dir = std::env::temp_dir().join(format!("slidegrasp-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("plan.csv");
+    let v = json(&[
+        "plan",
+        "--init",
+        "-0.011,-0.022,164",
+        "--goal",
+        "0,0,180",
+        "--out",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    for k in [
+        "status",
+        "t1",
+        "t2",
+        "t3",
+        "solve_ms",
+        "max_utilization",
+        "forward_error_mm",
+        "forward_error_deg",
+        "sensitivity",
+    ] {
+        assert!(!v[k].is_null(), "{k} in {v}");
+    }
+    assert!(v["forward_error_mm"].as_f64().unwrap() < 0.1);
+    assert!(v["max_utilization"].as_f64().unwrap() <= 0.9 + 1e-6);
+    assert!(v["sensitivity"]["mu_minus"]["error_mm"].as_f64().unwrap() > 0.0);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("t,phase,x_o,y_o,theta_o,x_f,y_f,theta_f,q1,q2,q3")
+    );
+    let phases: std::collections::BTreeSet<&str> =
+        lines.map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(
+        phases.into_iter().collect::<Vec<_>>(),
+        ["slide", "stick1", "stick2"]
+    );
+    // the CSV is not overwritten without --force
+    let (code, _, err) = run(&[
+        "plan",
+        "--init",
+        "-0.011,-0.022,164",
+        "--goal",
+        "0,0,180",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn plan_bad_input_and_infeasible_goals() {
+    let (code, _, err) = run(&["plan", "--init", "0,0", "--goal", "0,0,180"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--init") && err.contains("three numbers"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["plan", "--init", "0,0,180", "--goal", "0.05,0,180"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("goal") && err.contains("gamma_max"), "{err}");
+    let (code, _, err) = run(&[
+        "plan",
+        "--init",
+        "-0.011,-0.022,164",
+        "--goal",
+        "0,0,180",
+        "--mu",
+        "0.34",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("no feasible plan") && err.contains("violated"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["plan", "--init", "0,0,nan", "--goal", "0,0,180"]);
+    assert_eq!(code, 2, "{err}");
+}

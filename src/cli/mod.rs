@@ -48,7 +48,9 @@ pub enum CliError {
 impl From<Error> for CliError {
     fn from(e: Error) -> Self {
         match e {
-            Error::SolverFailed { .. } => CliError::Failed(e.to_string()),
+            Error::SolverFailed { .. }
+            | Error::Infeasible { .. }
+            | Error::ForwardCheckFailed { .. } => CliError::Failed(e.to_string()),
             _ => CliError::Input(e.to_string()),
         }
     }

@@ -181,6 +181,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         "t1": p.vars.t1, "t2": p.vars.t2, "t3": p.vars.t3,
         "t_total": p.vars.t1 + p.vars.t2 + p.vars.t3,
         "solve_ms": p.solve_ms,
+        "optimize_ms": p.optimize_ms,
         "iterations": p.iterations,
         "evaluations": p.evaluations,
         "starts": p.starts,

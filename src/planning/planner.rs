@@ -65,7 +65,7 @@ impl Default for PlannerOptions {
             objective: Objective::Time,
             margin: 0.1,
             limit_backoff: 0.0,
-            aggregation: 40.0,
+            aggregation: 80.0,
             samples_per_phase: 40,
             slide_intervals: 200,
             effort_weight: 1e-3,
@@ -159,8 +159,10 @@ pub struct Plan {
     pub starts: usize,
     /// Objective value.
     pub objective_value: f64,
-    /// Planning time (ms).
+    /// Planning time, all of it (ms).
     pub solve_ms: f64,
+    /// Of which guesses + SQP (ms).
+    pub optimize_ms: f64,
     /// Highest friction utilization in the sticking phases (dense samples).
     pub max_utilization: f64,
     /// Highest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max on the dense samples.
@@ -602,6 +604,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             violation: c[j].max(0.0),
         });
     }
+    let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
     let vars = DesignVars::from_slice(&rep.x);
     let traj = Trajectory::new(&profile, &req.r_init, &req.r_goal, vars);
     // dense resampling at the output rate
@@ -692,6 +695,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         starts,
         objective_value: rep.objective,
         solve_ms: start.elapsed().as_secs_f64() * 1e3,
+        optimize_ms,
         max_utilization: max_util,
         max_joint_ratio: ratio,
         samples,
