@@ -11,6 +11,7 @@
 //! | [`arm`] | §IX: the planar 3R arm (WAM joints 1/4/6), Table I limits |
 //! | [`pinch`] | §VIII, App. B: the pinch-grasp pressure model and A(γ) |
 //! | [`planning`] | §VII, §IX-A: the three-phase planner (15 variables, SQP) |
+//! | [`simulation`] | §IX in MuJoCo: the MJCF testbed and plan execution |
 //! | [`cli`] | the `slidegrasp` command line |
 #![warn(missing_docs)]
 
@@ -22,5 +23,6 @@ pub mod friction;
 pub mod one_dof;
 pub mod pinch;
 pub mod planning;
+pub mod simulation;
 
 pub use error::{Error, Result};

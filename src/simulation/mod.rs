@@ -1,0 +1,13 @@
+//! The MuJoCo testbed (§IX's robot, simulated): an MJCF model of the WAM 1/4/6 arm, the
+//! spring-loaded pinch gripper and the plate ([`TestbedParams::mjcf`]), and the execution of
+//! planned joint trajectories with computed-torque tracking at the paper's 500 Hz
+//! ([`execute`]). MuJoCo is an independent world: it knows nothing of the planner's model
+//! beyond the physical parameters, so planned vs simulated means something.
+
+mod model;
+mod reference;
+mod testbed;
+
+pub use model::TestbedParams;
+pub use reference::{JointReference, RefPoint};
+pub use testbed::{execute, ExecutionOptions, ExecutionReport, SimSample, Testbed};

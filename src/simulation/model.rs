@@ -1,0 +1,208 @@
+//! The MJCF model of the testbed, generated from the physical parameters.
+//!
+//! Kinematic tree: world → link 1 (hinge z, WAM joint 1) → link 2 (hinge z, joint 4) → link 3
+//! (hinge z, joint 6) → hand (rotated by `tool_angle`, origin at the pads' contact centre on the
+//! plate's mid-plane). The hand holds the bottom pad rigidly, the top pad on a slide joint along
+//! the pad normal pressed by a constant-force motor (`f_N1 = (L_S/L)|S|`, gravity-compensated
+//! so the press is exact), and the plate, whose planar joints (x, y, θ) and a vertical slide are
+//! expressed *relative to the hand* (MuJoCo's contact constraint omits the centripetal term, so
+//! a world-frame plate in a spinning grasp creeps outward). Parent–child collisions are enabled
+//! (`filterparent` off) so the hand's bottom pad touches its child plate.
+//!
+//! Pads: one sphere of radius a per pad, condim 4, elliptic cones,
+//! `friction = "μ c·a·μ 0"`, which reproduces the soft-finger ellipsoid of eq. 44 (force
+//! `μ f_N`, torsion `c a μ f_N`). The κ-shear of pad 2 (eq. 45-48) is *not* modelled: both pads
+//! act at their centres, an independent simplification of the plan's A(γ).
+use serde::{Deserialize, Serialize};
+
+use crate::arm::ArmConfig;
+use crate::error::{check, Result};
+use crate::pinch::PinchParams;
+
+/// Everything the generated model depends on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TestbedParams {
+    /// Plate and gripper (its `mu` is ignored; see `mu_true`).
+    pub pinch: PinchParams,
+    /// The friction coefficient of the simulated world.
+    pub mu_true: f64,
+    /// The arm.
+    pub arm: ArmConfig,
+    /// Simulation step (s), ≤ 1 ms.
+    pub timestep: f64,
+    /// Contact `solref` time constant (s); ≥ 2 timesteps.
+    pub solref_time: f64,
+    /// Plate thickness (m).
+    pub plate_thickness: f64,
+    /// Link masses (kg).
+    pub link_mass: [f64; 3],
+    /// Joint damping (N·m·s/rad).
+    pub joint_damping: [f64; 3],
+    /// Joint armature (kg·m²).
+    pub joint_armature: [f64; 3],
+    /// Torque limits of the joint motors (N·m).
+    pub torque_limit: [f64; 3],
+}
+
+impl Default for TestbedParams {
+    fn default() -> Self {
+        Self {
+            pinch: PinchParams::default(),
+            mu_true: 0.16,
+            arm: ArmConfig::default(),
+            timestep: 0.001,
+            solref_time: 0.002,
+            plate_thickness: 0.003,
+            link_mass: [6.0, 2.5, 0.8],
+            joint_damping: [0.5, 0.3, 0.05],
+            joint_armature: [0.2, 0.1, 0.02],
+            torque_limit: [400.0, 200.0, 50.0],
+        }
+    }
+}
+
+impl TestbedParams {
+    /// Checks the fields (names as in scenario files).
+    pub fn validate(&self) -> Result<&Self> {
+        self.pinch.validate()?;
+        self.arm.validate()?;
+        check::positive("mu_true", self.mu_true)?;
+        check::positive("timestep", self.timestep)?;
+        if self.timestep > 0.001 {
+            return Err(crate::Error::InvalidInput {
+                field: "timestep".into(),
+                value: format!("{}", self.timestep),
+                limit: "<= 0.001 s".into(),
+            });
+        }
+        check::greater_than("solref_time", self.solref_time, "2 timestep", 2.0 * self.timestep - 1e-15)?;
+        check::positive("plate_thickness", self.plate_thickness)?;
+        for i in 0..3 {
+            check::positive(&format!("link_mass[{i}]"), self.link_mass[i])?;
+            check::non_negative(&format!("joint_damping[{i}]"), self.joint_damping[i])?;
+            check::non_negative(&format!("joint_armature[{i}]"), self.joint_armature[i])?;
+            check::positive(&format!("torque_limit[{i}]"), self.torque_limit[i])?;
+        }
+        Ok(self)
+    }
+
+    /// The press force on the top pad, `(L_S/L)|S|` (N).
+    pub fn press_force(&self) -> f64 {
+        self.pinch.f_n1().abs()
+    }
+
+    /// MJCF text. `keyframe` adds a keyframe holding the plate at rest in the pinch with the
+    /// arm at `q` (and the press applied), for MuJoCo's own viewer.
+    pub fn mjcf(&self, keyframe: Option<[f64; 3]>) -> String {
+        let p = &self.pinch;
+        let [l1, l2, l3] = self.arm.links;
+        let (a, h) = (p.a, self.plate_thickness);
+        let mu = self.mu_true;
+        let torsion = p.c * a * mu;
+        let g = p.g;
+        let (gy, gz) = (-g * p.alpha.sin(), -g * p.alpha.cos());
+        let izz = p.inertia;
+        let ixy = 0.5 * izz + 1e-9;
+        let cap = |l: f64, r: f64, m: f64| {
+            format!(r#"<geom type="capsule" fromto="0 0 0 {l} 0 0" size="{r}" mass="{m}" contype="0" conaffinity="0" rgba="0.6 0.6 0.65 1"/>"#)
+        };
+        let joint = |name: &str, i: usize| {
+            format!(
+                r#"<joint name="{name}" type="hinge" axis="0 0 1" range="{} {}" damping="{}" armature="{}"/>"#,
+                self.arm.q_min[i], self.arm.q_max[i], self.joint_damping[i], self.joint_armature[i]
+            )
+        };
+        let [bx, by, bt] = self.arm.base;
+        let key = keyframe
+            .map(|q| {
+                format!(
+                    r#"
+  <keyframe>
+    <key name="pinch_at_rest" qpos="{} {} {} 0 0 0 0 0" ctrl="0 0 0 {}"/>
+  </keyframe>"#,
+                    q[0],
+                    q[1],
+                    q[2],
+                    -self.press_force()
+                )
+            })
+            .unwrap_or_default();
+        format!(
+            r#"<mujoco model="slidegrasp WAM 1/4/6 pinch">
+  <!-- Generated by slidegrasp (src/simulation/model.rs) from the paper's Table I/II values. -->
+  <compiler angle="radian"/>
+  <option timestep="{dt}" gravity="0 {gy} {gz}" cone="elliptic" impratio="10" noslip_iterations="5" integrator="implicitfast">
+    <flag filterparent="disable"/>
+  </option>
+  <custom>
+    <numeric name="qd_max" data="{qd0} {qd1} {qd2}"/>
+    <numeric name="qdd_max" data="{qdd0} {qdd1} {qdd2}"/>
+  </custom>
+  <worldbody>
+    <light pos="0 0 2" dir="0 0 -1"/>
+    <body name="link1" pos="{bx} {by} 0" euler="0 0 {bt}">
+      {j1}
+      {c1}
+      <body name="link2" pos="{l1} 0 0">
+        {j2}
+        {c2}
+        <body name="link3" pos="{l2} 0 0">
+          {j3}
+          {c3}
+          <body name="hand" pos="{l3} 0 0" euler="0 0 {tool}">
+            <site name="contact_centre" pos="0 0 0" size="0.003"/>
+            <geom name="pad_bottom" type="sphere" pos="0 0 {zb}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="0.2 0.4 0.9 1"/>
+            <body name="finger_top" pos="0 0 0" gravcomp="1">
+              <joint name="finger_press" type="slide" axis="0 0 1" damping="2"/>
+              <geom name="pad_top" type="sphere" pos="0 0 {zt}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="0.9 0.4 0.2 1"/>
+            </body>
+            <body name="plate" pos="0 0 0">
+              <joint name="plate_x" type="slide" axis="1 0 0"/>
+              <joint name="plate_y" type="slide" axis="0 1 0"/>
+              <joint name="plate_theta" type="hinge" axis="0 0 1"/>
+              <joint name="plate_z" type="slide" axis="0 0 1"/>
+              <inertial pos="0 0 0" mass="{m}" diaginertia="{ixy} {ixy} {izz}"/>
+              <geom name="plate" type="box" size="0.06 0.045 {hh}" friction="0 0 0" contype="1" conaffinity="2" mass="0" rgba="0.9 0.9 0.3 0.8"/>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="tau1" joint="joint1" ctrlrange="{t0n} {t0}"/>
+    <motor name="tau4" joint="joint4" ctrlrange="{t1n} {t1}"/>
+    <motor name="tau6" joint="joint6" ctrlrange="{t2n} {t2}"/>
+    <motor name="press" joint="finger_press" ctrlrange="-50 50"/>
+  </actuator>{key}
+</mujoco>
+"#,
+            dt = self.timestep,
+            qd0 = self.arm.qd_max[0],
+            qd1 = self.arm.qd_max[1],
+            qd2 = self.arm.qd_max[2],
+            qdd0 = self.arm.qdd_max[0],
+            qdd1 = self.arm.qdd_max[1],
+            qdd2 = self.arm.qdd_max[2],
+            j1 = joint("joint1", 0),
+            j2 = joint("joint4", 1),
+            j3 = joint("joint6", 2),
+            c1 = cap(l1, 0.04, self.link_mass[0]),
+            c2 = cap(l2, 0.03, self.link_mass[1]),
+            c3 = cap(l3, 0.02, self.link_mass[2]),
+            tool = self.arm.tool_angle,
+            zb = -(0.5 * h + a),
+            zt = 0.5 * h + a,
+            hh = 0.5 * h,
+            sr = self.solref_time,
+            m = p.m,
+            t0 = self.torque_limit[0],
+            t1 = self.torque_limit[1],
+            t2 = self.torque_limit[2],
+            t0n = -self.torque_limit[0],
+            t1n = -self.torque_limit[1],
+            t2n = -self.torque_limit[2],
+        )
+    }
+}

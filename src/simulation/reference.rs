@@ -1,0 +1,113 @@
+//! The joint-space reference an execution tracks: from a [`Plan`] or its CSV.
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+use crate::planning::{Phase, Plan};
+
+/// One reference sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefPoint {
+    /// Time (s).
+    pub t: f64,
+    /// Phase.
+    pub phase: Phase,
+    /// Joint positions, velocities, accelerations.
+    pub q: Vector3<f64>,
+    /// `q̇`.
+    pub qd: Vector3<f64>,
+    /// `q̈`.
+    pub qdd: Vector3<f64>,
+    /// Planned hand pose.
+    pub q_f: Vector3<f64>,
+    /// Planned grasp `r_fᴮ`.
+    pub r_b: Vector3<f64>,
+}
+
+/// A sampled joint trajectory with its planned grasp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointReference {
+    points: Vec<RefPoint>,
+}
+
+const COLUMNS: [&str; 20] = [
+    "t", "phase", "x_f", "y_f", "theta_f", "q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2", "qdd3", "r_x", "r_y", "r_theta", "x_o", "y_o", "theta_o",
+];
+
+impl JointReference {
+    /// From a plan's samples.
+    pub fn from_plan(plan: &Plan) -> Self {
+        Self {
+            points: plan
+                .samples
+                .iter()
+                .map(|s| RefPoint { t: s.t, phase: s.phase, q: s.joints.q, qd: s.joints.qd, qdd: s.joints.qdd, q_f: s.q_f, r_b: s.r_b })
+                .collect(),
+        }
+    }
+
+    /// From the CSV that `slidegrasp plan --out` writes. Errors name the line and column.
+    pub fn from_csv(text: &str) -> Result<Self> {
+        let bad = |line: usize, what: String| Error::InvalidInput { field: format!("plan CSV line {line}"), value: what, limit: "a plan written by `slidegrasp plan --out`".into() };
+        let mut lines = text.lines().enumerate();
+        let (_, header) = lines.next().ok_or_else(|| bad(1, "empty file".into()))?;
+        let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        let idx = |name: &str| cols.iter().position(|c| *c == name);
+        let mut at = [0usize; 20];
+        for (k, name) in COLUMNS.iter().enumerate() {
+            at[k] = idx(name).ok_or_else(|| bad(1, format!("missing column {name:?}")))?;
+        }
+        let mut points = Vec::new();
+        for (i, line) in lines {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |k: usize| -> Result<f64> {
+                let s = f.get(at[k]).ok_or_else(|| bad(i + 1, format!("no column {:?}", COLUMNS[k])))?;
+                let v: f64 = s.trim().parse().map_err(|_| bad(i + 1, format!("{}={s:?} is not a number", COLUMNS[k])))?;
+                if v.is_finite() { Ok(v) } else { Err(bad(i + 1, format!("{}={s} is not finite", COLUMNS[k]))) }
+            };
+            let v3 = |k: usize| -> Result<Vector3<f64>> { Ok(Vector3::new(num(k)?, num(k + 1)?, num(k + 2)?)) };
+            let phase = match f.get(at[1]).map(|s| s.trim()) {
+                Some("stick1") => Phase::Stick1,
+                Some("slide") => Phase::Slide,
+                Some("stick2") => Phase::Stick2,
+                other => return Err(bad(i + 1, format!("phase {other:?} is not stick1|slide|stick2"))),
+            };
+            let t = num(0)?;
+            if let Some(last) = points.last() {
+                let last: &RefPoint = last;
+                if t <= last.t {
+                    return Err(bad(i + 1, format!("t = {t} does not increase")));
+                }
+            }
+            points.push(RefPoint { t, phase, q_f: v3(2)?, q: v3(5)?, qd: v3(8)?, qdd: v3(11)?, r_b: v3(14)? });
+        }
+        if points.len() < 2 {
+            return Err(bad(points.len() + 1, "fewer than two samples".into()));
+        }
+        Ok(Self { points })
+    }
+
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.points.last().map(|p| p.t).unwrap_or(0.0)
+    }
+
+    /// Start and end of the slide (s).
+    pub fn phase_boundaries(&self) -> (f64, f64) {
+        let start = self.points.iter().find(|p| p.phase == Phase::Slide).map(|p| p.t).unwrap_or(0.0);
+        let end = self.points.iter().find(|p| p.phase == Phase::Stick2).map(|p| p.t).unwrap_or(self.duration());
+        (start, end)
+    }
+
+    /// The reference at `t`, linearly interpolated (clamped to the ends).
+    pub fn at(&self, t: f64) -> RefPoint {
+        let p = &self.points;
+        let k = p.partition_point(|x| x.t <= t).clamp(1, p.len() - 1);
+        let (a, b) = (&p[k - 1], &p[k]);
+        let u = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
+        let lerp = |x: &Vector3<f64>, y: &Vector3<f64>| x + (y - x) * u;
+        RefPoint { t, phase: if u < 1.0 { a.phase } else { b.phase }, q: lerp(&a.q, &b.q), qd: lerp(&a.qd, &b.qd), qdd: lerp(&a.qdd, &b.qdd), q_f: lerp(&a.q_f, &b.q_f), r_b: lerp(&a.r_b, &b.r_b) }
+    }
+}

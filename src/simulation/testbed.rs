@@ -1,0 +1,355 @@
+//! Executing a planned joint trajectory in MuJoCo and measuring the grasp.
+use std::time::Instant;
+
+use mujoco_rs::prelude::*;
+use nalgebra::{Matrix3, Vector3};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use serde::Serialize;
+
+use super::model::TestbedParams;
+use super::reference::JointReference;
+use crate::arm::Planar3R;
+use crate::error::{check, Error, Result};
+
+/// The simulated robot, gripper and plate.
+pub struct Testbed {
+    data: MjData<Box<MjModel>>,
+    params: TestbedParams,
+    arm: Planar3R,
+    plate_qpos: usize,
+    plate_dof: usize,
+    press_qpos: usize,
+    pad_top: i32,
+    pad_bottom: i32,
+    nv: usize,
+    full_m: Vec<f64>,
+}
+
+fn mj_err(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::SolverFailed {
+        solver: "MuJoCo",
+        status: format!("{what}: {e}"),
+    }
+}
+
+impl Testbed {
+    /// Builds the model from `params` and loads it.
+    pub fn new(params: &TestbedParams) -> Result<Self> {
+        params.validate()?;
+        let model = MjModel::from_xml_string(&params.mjcf(None)).map_err(|e| mj_err("loading the generated MJCF", e))?;
+        let id = |t: MjtObjBase, name: &str| model.name_to_id(t, name).ok_or_else(|| mj_err("model", format!("no {name}")));
+        let jx = id(MjtObjBase::mjOBJ_JOINT, "plate_x")?;
+        let jp = id(MjtObjBase::mjOBJ_JOINT, "finger_press")?;
+        let pad_top = id(MjtObjBase::mjOBJ_GEOM, "pad_top")? as i32;
+        let pad_bottom = id(MjtObjBase::mjOBJ_GEOM, "pad_bottom")? as i32;
+        let plate_qpos = model.jnt_qposadr()[jx] as usize;
+        let plate_dof = model.jnt_dofadr()[jx] as usize;
+        let press_qpos = model.jnt_qposadr()[jp] as usize;
+        let nv = model.ffi().nv as usize;
+        let data = MjData::new(Box::new(model));
+        Ok(Self {
+            data,
+            params: params.clone(),
+            arm: Planar3R::new(params.arm.clone())?,
+            plate_qpos,
+            plate_dof,
+            press_qpos,
+            pad_top,
+            pad_bottom,
+            nv,
+            full_m: vec![0.0; nv * nv],
+        })
+    }
+
+    /// The parameters it was built from.
+    pub fn params(&self) -> &TestbedParams {
+        &self.params
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.data.time()
+    }
+
+    /// Puts the arm at rest at `q` and the plate at rest at body-frame grasp `r_b` in the pinch.
+    pub fn place(&mut self, q: &Vector3<f64>, r_b: &Vector3<f64>) {
+        self.data.reset();
+        let phi = -r_b.z;
+        let (s, c) = phi.sin_cos();
+        // plate CM in the hand frame: p = −R(φ) r_xy
+        let px = -(c * r_b.x - s * r_b.y);
+        let py = -(s * r_b.x + c * r_b.y);
+        let (pq, fq) = (self.plate_qpos, self.press_qpos);
+        let qpos = self.data.qpos_mut();
+        qpos[..3].copy_from_slice(q.as_slice());
+        qpos[fq] = 0.0;
+        qpos[pq] = px;
+        qpos[pq + 1] = py;
+        qpos[pq + 2] = phi;
+        qpos[pq + 3] = 0.0;
+        self.data.qvel_mut().fill(0.0);
+        let press = -self.params.press_force();
+        self.data.ctrl_mut()[3] = press;
+        self.data.forward();
+    }
+
+    /// Arm joint positions and velocities.
+    pub fn joints(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let q = self.data.qpos();
+        let v = self.data.qvel();
+        (Vector3::new(q[0], q[1], q[2]), Vector3::new(v[0], v[1], v[2]))
+    }
+
+    /// The body-frame grasp `r_fᴮ` (pad centre relative to the plate) from the plate's joints.
+    pub fn relative_pose(&self) -> Vector3<f64> {
+        let q = self.data.qpos();
+        let (px, py, phi) = (q[self.plate_qpos], q[self.plate_qpos + 1], q[self.plate_qpos + 2]);
+        let (s, c) = phi.sin_cos();
+        // r = R(φ)ᵀ(−p), r_θ = −φ
+        Vector3::new(-(c * px + s * py), -(-s * px + c * py), -phi)
+    }
+
+    /// The plate's velocity relative to the hand (hand-frame axes): `[ẋ, ẏ, θ̇]`.
+    pub fn relative_velocity(&self) -> Vector3<f64> {
+        let v = self.data.qvel();
+        Vector3::new(v[self.plate_dof], v[self.plate_dof + 1], v[self.plate_dof + 2])
+    }
+
+    /// Normal forces on the top and bottom pads (N), summed over their contacts this step.
+    pub fn pad_normal_forces(&self) -> (f64, f64) {
+        let (mut top, mut bottom) = (0.0, 0.0);
+        for (i, c) in self.data.contact().iter().enumerate() {
+            let f = self.data.contact_force(i)[0];
+            if c.geom1 == self.pad_top || c.geom2 == self.pad_top {
+                top += f;
+            } else if c.geom1 == self.pad_bottom || c.geom2 == self.pad_bottom {
+                bottom += f;
+            }
+        }
+        (top, bottom)
+    }
+
+    /// Computed-torque control of the arm to `(q_d, q̇_d, q̈_d)` with gains `kp`, `kd`, from the
+    /// mass matrix and bias forces of the last step; torques clamp at the motor limits.
+    pub fn control(&mut self, q_d: &Vector3<f64>, qd_d: &Vector3<f64>, qdd_d: &Vector3<f64>, kp: f64, kd: f64) {
+        let (q, qd) = self.joints();
+        let _ = self.data.full_m(&mut self.full_m);
+        let nv = self.nv;
+        let m = Matrix3::from_fn(|i, j| self.full_m[i * nv + j]);
+        let bias = self.data.qfrc_bias();
+        let passive = self.data.qfrc_passive();
+        let acc = qdd_d + (q_d - q) * kp + (qd_d - qd) * kd;
+        let tau = m * acc + Vector3::new(bias[0] - passive[0], bias[1] - passive[1], bias[2] - passive[2]);
+        let lim = self.params.torque_limit;
+        let ctrl = self.data.ctrl_mut();
+        for i in 0..3 {
+            ctrl[i] = tau[i].clamp(-lim[i], lim[i]);
+        }
+    }
+
+    /// One MuJoCo step.
+    pub fn step(&mut self) {
+        self.data.step();
+    }
+
+    /// The hand pose from the simulated joints (forward kinematics of the 3R arm).
+    pub fn hand_pose(&self) -> Vector3<f64> {
+        self.arm.forward(&self.joints().0)
+    }
+
+    /// Resets the press motor's command (after `place`).
+    fn press(&mut self) {
+        self.data.ctrl_mut()[3] = -self.params.press_force();
+    }
+}
+
+/// How to execute.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExecutionOptions {
+    /// Hold still with the plate placed before the motion (s).
+    pub settle: f64,
+    /// Hold still after the motion (s).
+    pub hold: f64,
+    /// Control rate (Hz); the paper's loop ran at 500.
+    pub control_rate: f64,
+    /// Position gain of the computed-torque law (1/s²).
+    pub kp: f64,
+    /// Velocity gain (1/s).
+    pub kd: f64,
+    /// Standard deviation of the simulated vision measurement of `r_fᴮ` (mm; the angle gets
+    /// the same number in degrees/10). 0 disables it.
+    pub vision_mm: f64,
+    /// Seed of the vision noise.
+    pub seed: u64,
+}
+
+impl Default for ExecutionOptions {
+    fn default() -> Self {
+        Self { settle: 0.3, hold: 0.3, control_rate: 500.0, kp: 2500.0, kd: 100.0, vision_mm: 0.0, seed: 1 }
+    }
+}
+
+/// One recorded control tick.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SimSample {
+    /// Time since the motion started (s; negative while settling).
+    pub t: f64,
+    /// Simulated grasp `r_fᴮ` (true, noise-free).
+    pub r_b: [f64; 3],
+    /// Planned grasp at this time.
+    pub r_b_planned: [f64; 3],
+    /// Simulated hand pose (FK of the simulated joints).
+    pub hand: [f64; 3],
+    /// Planned hand pose.
+    pub hand_planned: [f64; 3],
+    /// Simulated joint positions.
+    pub q: [f64; 3],
+    /// Pad normal forces (top, bottom), N.
+    pub normal: [f64; 2],
+}
+
+/// What an execution measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExecutionReport {
+    /// Measured grasp after settling (with vision noise if enabled).
+    pub initial_r_b: [f64; 3],
+    /// Planned final grasp.
+    pub planned_final_r_b: [f64; 3],
+    /// Simulated final grasp, true.
+    pub final_r_b: [f64; 3],
+    /// Simulated final grasp as measured (with vision noise if enabled).
+    pub measured_final_r_b: [f64; 3],
+    /// |planned − simulated| final position (mm), true state.
+    pub final_error_mm: f64,
+    /// |planned − simulated| final angle (deg), true state.
+    pub final_error_deg: f64,
+    /// Hand tracking error during the motion: mean |e| per axis (mm, mm, deg).
+    pub tracking_mean_abs: [f64; 3],
+    /// … and its standard deviation.
+    pub tracking_std: [f64; 3],
+    /// Grasp change during the first sticking phase (mm, deg).
+    pub creep_stick1: [f64; 2],
+    /// Grasp change during the second sticking phase and the hold (mm, deg).
+    pub creep_stick2: [f64; 2],
+    /// Simulated vs planned grasp change during the slide (mm, mm).
+    pub slide_mm: [f64; 2],
+    /// MuJoCo steps taken.
+    pub steps: usize,
+    /// Wall time (ms).
+    pub sim_ms: f64,
+    /// Recorded control ticks.
+    pub samples: Vec<SimSample>,
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+fn grasp_error(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 2] {
+    [1e3 * (a.xy() - b.xy()).norm(), wrap(a.z - b.z).abs().to_degrees()]
+}
+
+/// Places the plate at the reference's initial grasp, settles, tracks the joint reference at
+/// the control rate, holds, and measures.
+pub fn execute(testbed: &mut Testbed, reference: &JointReference, opts: &ExecutionOptions) -> Result<ExecutionReport> {
+    check::non_negative("settle", opts.settle)?;
+    check::non_negative("hold", opts.hold)?;
+    check::positive("control_rate", opts.control_rate)?;
+    check::positive("kp", opts.kp)?;
+    check::non_negative("kd", opts.kd)?;
+    check::non_negative("vision_mm", opts.vision_mm)?;
+    let start = Instant::now();
+    let dt = testbed.params().timestep;
+    let per_tick = ((1.0 / opts.control_rate) / dt).round().max(1.0) as usize;
+    let tick = per_tick as f64 * dt;
+    let first = reference.at(0.0);
+    testbed.place(&first.q, &first.r_b);
+    testbed.press();
+    let total = reference.duration();
+    let (t1, t2) = reference.phase_boundaries();
+    let n_settle = (opts.settle / tick).round() as i64;
+    let n_motion = (total / tick).ceil() as i64;
+    let n_hold = (opts.hold / tick).round() as i64;
+    let mut samples = Vec::with_capacity((n_settle + n_motion + n_hold + 1) as usize);
+    let mut steps = 0usize;
+    let r_at = |samples: &Vec<SimSample>, t: f64| -> Option<Vector3<f64>> {
+        samples.iter().find(|s| s.t >= t - 1e-9).map(|s| Vector3::from(s.r_b))
+    };
+    for k in -n_settle..=(n_motion + n_hold) {
+        let t = k as f64 * tick;
+        let rp = reference.at(t.clamp(0.0, total));
+        let (qd_d, qdd_d) = if t < 0.0 || t > total { (Vector3::zeros(), Vector3::zeros()) } else { (rp.qd, rp.qdd) };
+        testbed.control(&rp.q, &qd_d, &qdd_d, opts.kp, opts.kd);
+        let (top, bottom) = testbed.pad_normal_forces();
+        let r = testbed.relative_pose();
+        if !r.iter().all(|v| v.is_finite()) {
+            return Err(mj_err("simulation", "state became non-finite"));
+        }
+        samples.push(SimSample {
+            t,
+            r_b: [r.x, r.y, r.z],
+            r_b_planned: [rp.r_b.x, rp.r_b.y, rp.r_b.z],
+            hand: testbed.hand_pose().into(),
+            hand_planned: rp.q_f.into(),
+            q: testbed.joints().0.into(),
+            normal: [top, bottom],
+        });
+        for _ in 0..per_tick {
+            testbed.step();
+            steps += 1;
+        }
+    }
+    let r0 = r_at(&samples, 0.0).unwrap_or_default();
+    let r1 = r_at(&samples, t1).unwrap_or(r0);
+    let r2 = r_at(&samples, t2).unwrap_or(r1);
+    let r_end = testbed.relative_pose();
+    let planned_end = reference.at(total).r_b;
+    let planned_start = reference.at(0.0).r_b;
+    let e = grasp_error(&planned_end, &r_end);
+    // tracking error over the motion
+    let motion: Vec<&SimSample> = samples.iter().filter(|s| s.t >= 0.0 && s.t <= total).collect();
+    let mut mean = [0.0; 3];
+    let mut sq = [0.0; 3];
+    for s in &motion {
+        let d = [1e3 * (s.hand[0] - s.hand_planned[0]), 1e3 * (s.hand[1] - s.hand_planned[1]), wrap(s.hand[2] - s.hand_planned[2]).to_degrees()];
+        for i in 0..3 {
+            mean[i] += d[i].abs();
+            sq[i] += d[i] * d[i];
+        }
+    }
+    let n = motion.len().max(1) as f64;
+    let mean_abs = mean.map(|m| m / n);
+    let std = [0, 1, 2].map(|i| (sq[i] / n - (mean[i] / n).powi(2)).max(0.0).sqrt());
+    // vision noise on what the loop gets to see
+    let mut rng = rand::rngs::StdRng::seed_from_u64(opts.seed);
+    let noise = Normal::new(0.0, (opts.vision_mm * 1e-3).max(1e-300)).map_err(|e| mj_err("noise", e))?;
+    let noise_th = Normal::new(0.0, (opts.vision_mm * 0.1f64.to_radians()).max(1e-300)).map_err(|e| mj_err("noise", e))?;
+    let mut measure = |r: &Vector3<f64>| -> [f64; 3] {
+        if opts.vision_mm > 0.0 {
+            [r.x + noise.sample(&mut rng), r.y + noise.sample(&mut rng), r.z + noise_th.sample(&mut rng)]
+        } else {
+            [r.x, r.y, r.z]
+        }
+    };
+    let slide_planned = reference.at(t2).r_b - planned_start;
+    let slide_sim = r2 - r1;
+    Ok(ExecutionReport {
+        initial_r_b: measure(&r0),
+        planned_final_r_b: planned_end.into(),
+        final_r_b: r_end.into(),
+        measured_final_r_b: measure(&r_end),
+        final_error_mm: e[0],
+        final_error_deg: e[1],
+        tracking_mean_abs: mean_abs,
+        tracking_std: std,
+        creep_stick1: grasp_error(&r1, &r0),
+        creep_stick2: grasp_error(&r_end, &r2),
+        slide_mm: [1e3 * slide_sim.xy().norm(), 1e3 * slide_planned.xy().norm()],
+        steps,
+        sim_ms: start.elapsed().as_secs_f64() * 1e3,
+        samples,
+    })
+}
+
