@@ -8,6 +8,7 @@ use crate::error::Error;
 mod limit_surface;
 mod one_dof;
 mod plan;
+mod simulate;
 
 /// Dynamic in-hand sliding regrasps (Shi et al., IEEE T-RO 2017).
 ///
@@ -32,6 +33,11 @@ pub enum Command {
     /// §VII/§IX-A: plan the stick-slide-stick hand motion of the 3R arm that slides the grasp
     /// from --init to --goal (finger relative to plate, body frame: metres, metres, degrees).
     Plan(plan::PlanArgs),
+    /// §IX in MuJoCo: execute a plan CSV on the simulated WAM 1/4/6 arm and pinch gripper at
+    /// 500 Hz and compare the simulated final grasp with the planned one (mm, deg).
+    Simulate(simulate::SimulateArgs),
+    /// Print (or write) the testbed's MJCF model, with a keyframe holding the plate at rest.
+    Model(simulate::ModelArgs),
 }
 
 /// Errors that end a command, with their exit code.
@@ -97,6 +103,8 @@ where
         Command::OneDof(a) => (one_dof::run(a), a.json),
         Command::LimitSurface(a) => (limit_surface::run(a), a.json),
         Command::Plan(a) => (plan::run(a), a.json),
+        Command::Simulate(a) => (simulate::run(a), a.json),
+        Command::Model(a) => (simulate::run_model(a), a.json),
     };
     match result {
         Ok(report) => {

@@ -8,6 +8,6 @@ mod model;
 mod reference;
 mod testbed;
 
-pub use model::TestbedParams;
+pub use model::{KEYFRAME_Q, TestbedParams};
 pub use reference::{JointReference, RefPoint};
-pub use testbed::{execute, ExecutionOptions, ExecutionReport, SimSample, Testbed};
+pub use testbed::{ExecutionOptions, ExecutionReport, SimSample, Testbed, execute};

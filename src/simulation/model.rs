@@ -16,8 +16,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::arm::ArmConfig;
-use crate::error::{check, Result};
+use crate::error::{Result, check};
 use crate::pinch::PinchParams;
+
+/// The arm pose (rad) of the keyframe in `models/wam146_pinch.xml`.
+pub const KEYFRAME_Q: [f64; 3] = [-0.5, 1.5, 0.5];
 
 /// Everything the generated model depends on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -76,7 +79,12 @@ impl TestbedParams {
                 limit: "<= 0.001 s".into(),
             });
         }
-        check::greater_than("solref_time", self.solref_time, "2 timestep", 2.0 * self.timestep - 1e-15)?;
+        check::greater_than(
+            "solref_time",
+            self.solref_time,
+            "2 timestep",
+            2.0 * self.timestep - 1e-15,
+        )?;
         check::positive("plate_thickness", self.plate_thickness)?;
         for i in 0..3 {
             check::positive(&format!("link_mass[{i}]"), self.link_mass[i])?;
@@ -105,7 +113,9 @@ impl TestbedParams {
         let izz = p.inertia;
         let ixy = 0.5 * izz + 1e-9;
         let cap = |l: f64, r: f64, m: f64| {
-            format!(r#"<geom type="capsule" fromto="0 0 0 {l} 0 0" size="{r}" mass="{m}" contype="0" conaffinity="0" rgba="0.6 0.6 0.65 1"/>"#)
+            format!(
+                r#"<geom type="capsule" fromto="0 0 0 {l} 0 0" size="{r}" mass="{m}" contype="0" conaffinity="0" rgba="0.6 0.6 0.65 1"/>"#
+            )
         };
         let joint = |name: &str, i: usize| {
             format!(

@@ -30,24 +30,49 @@ pub struct JointReference {
 }
 
 const COLUMNS: [&str; 20] = [
-    "t", "phase", "x_f", "y_f", "theta_f", "q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2", "qdd3", "r_x", "r_y", "r_theta", "x_o", "y_o", "theta_o",
+    "t", "phase", "x_f", "y_f", "theta_f", "q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2",
+    "qdd3", "r_x", "r_y", "r_theta", "x_o", "y_o", "theta_o",
 ];
 
 impl JointReference {
+    /// From samples with increasing times (at least two).
+    pub fn from_points(points: Vec<RefPoint>) -> Result<Self> {
+        if points.len() < 2 || points.windows(2).any(|w| w[1].t <= w[0].t) {
+            return Err(Error::InvalidInput {
+                field: "reference".into(),
+                value: format!("{} samples", points.len()),
+                limit: "at least two, increasing in time".into(),
+            });
+        }
+        Ok(Self { points })
+    }
+
     /// From a plan's samples.
     pub fn from_plan(plan: &Plan) -> Self {
         Self {
             points: plan
                 .samples
                 .iter()
-                .map(|s| RefPoint { t: s.t, phase: s.phase, q: s.joints.q, qd: s.joints.qd, qdd: s.joints.qdd, q_f: s.q_f, r_b: s.r_b })
+                .map(|s| RefPoint {
+                    t: s.t,
+                    phase: s.phase,
+                    q: s.joints.q,
+                    qd: s.joints.qd,
+                    qdd: s.joints.qdd,
+                    q_f: s.q_f,
+                    r_b: s.r_b,
+                })
                 .collect(),
         }
     }
 
     /// From the CSV that `slidegrasp plan --out` writes. Errors name the line and column.
     pub fn from_csv(text: &str) -> Result<Self> {
-        let bad = |line: usize, what: String| Error::InvalidInput { field: format!("plan CSV line {line}"), value: what, limit: "a plan written by `slidegrasp plan --out`".into() };
+        let bad = |line: usize, what: String| Error::InvalidInput {
+            field: format!("plan CSV line {line}"),
+            value: what,
+            limit: "a plan written by `slidegrasp plan --out`".into(),
+        };
         let mut lines = text.lines().enumerate();
         let (_, header) = lines.next().ok_or_else(|| bad(1, "empty file".into()))?;
         let cols: Vec<&str> = header.split(',').map(str::trim).collect();
@@ -63,16 +88,32 @@ impl JointReference {
             }
             let f: Vec<&str> = line.split(',').collect();
             let num = |k: usize| -> Result<f64> {
-                let s = f.get(at[k]).ok_or_else(|| bad(i + 1, format!("no column {:?}", COLUMNS[k])))?;
-                let v: f64 = s.trim().parse().map_err(|_| bad(i + 1, format!("{}={s:?} is not a number", COLUMNS[k])))?;
-                if v.is_finite() { Ok(v) } else { Err(bad(i + 1, format!("{}={s} is not finite", COLUMNS[k]))) }
+                let s = f
+                    .get(at[k])
+                    .ok_or_else(|| bad(i + 1, format!("no column {:?}", COLUMNS[k])))?;
+                let v: f64 = s
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(i + 1, format!("{}={s:?} is not a number", COLUMNS[k])))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(bad(i + 1, format!("{}={s} is not finite", COLUMNS[k])))
+                }
             };
-            let v3 = |k: usize| -> Result<Vector3<f64>> { Ok(Vector3::new(num(k)?, num(k + 1)?, num(k + 2)?)) };
+            let v3 = |k: usize| -> Result<Vector3<f64>> {
+                Ok(Vector3::new(num(k)?, num(k + 1)?, num(k + 2)?))
+            };
             let phase = match f.get(at[1]).map(|s| s.trim()) {
                 Some("stick1") => Phase::Stick1,
                 Some("slide") => Phase::Slide,
                 Some("stick2") => Phase::Stick2,
-                other => return Err(bad(i + 1, format!("phase {other:?} is not stick1|slide|stick2"))),
+                other => {
+                    return Err(bad(
+                        i + 1,
+                        format!("phase {other:?} is not stick1|slide|stick2"),
+                    ));
+                }
             };
             let t = num(0)?;
             if let Some(last) = points.last() {
@@ -81,7 +122,15 @@ impl JointReference {
                     return Err(bad(i + 1, format!("t = {t} does not increase")));
                 }
             }
-            points.push(RefPoint { t, phase, q_f: v3(2)?, q: v3(5)?, qd: v3(8)?, qdd: v3(11)?, r_b: v3(14)? });
+            points.push(RefPoint {
+                t,
+                phase,
+                q_f: v3(2)?,
+                q: v3(5)?,
+                qd: v3(8)?,
+                qdd: v3(11)?,
+                r_b: v3(14)?,
+            });
         }
         if points.len() < 2 {
             return Err(bad(points.len() + 1, "fewer than two samples".into()));
@@ -96,8 +145,18 @@ impl JointReference {
 
     /// Start and end of the slide (s).
     pub fn phase_boundaries(&self) -> (f64, f64) {
-        let start = self.points.iter().find(|p| p.phase == Phase::Slide).map(|p| p.t).unwrap_or(0.0);
-        let end = self.points.iter().find(|p| p.phase == Phase::Stick2).map(|p| p.t).unwrap_or(self.duration());
+        let start = self
+            .points
+            .iter()
+            .find(|p| p.phase == Phase::Slide)
+            .map(|p| p.t)
+            .unwrap_or(0.0);
+        let end = self
+            .points
+            .iter()
+            .find(|p| p.phase == Phase::Stick2)
+            .map(|p| p.t)
+            .unwrap_or(self.duration());
         (start, end)
     }
 
@@ -108,6 +167,14 @@ impl JointReference {
         let (a, b) = (&p[k - 1], &p[k]);
         let u = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
         let lerp = |x: &Vector3<f64>, y: &Vector3<f64>| x + (y - x) * u;
-        RefPoint { t, phase: if u < 1.0 { a.phase } else { b.phase }, q: lerp(&a.q, &b.q), qd: lerp(&a.qd, &b.qd), qdd: lerp(&a.qdd, &b.qdd), q_f: lerp(&a.q_f, &b.q_f), r_b: lerp(&a.r_b, &b.r_b) }
+        RefPoint {
+            t,
+            phase: if u < 1.0 { a.phase } else { b.phase },
+            q: lerp(&a.q, &b.q),
+            qd: lerp(&a.qd, &b.qd),
+            qdd: lerp(&a.qdd, &b.qdd),
+            q_f: lerp(&a.q_f, &b.q_f),
+            r_b: lerp(&a.r_b, &b.r_b),
+        }
     }
 }

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::model::TestbedParams;
 use super::reference::JointReference;
 use crate::arm::Planar3R;
-use crate::error::{check, Error, Result};
+use crate::error::{Error, Result, check};
 
 /// The simulated robot, gripper and plate.
 pub struct Testbed {
@@ -37,8 +37,13 @@ impl Testbed {
     /// Builds the model from `params` and loads it.
     pub fn new(params: &TestbedParams) -> Result<Self> {
         params.validate()?;
-        let model = MjModel::from_xml_string(&params.mjcf(None)).map_err(|e| mj_err("loading the generated MJCF", e))?;
-        let id = |t: MjtObjBase, name: &str| model.name_to_id(t, name).ok_or_else(|| mj_err("model", format!("no {name}")));
+        let model = MjModel::from_xml_string(&params.mjcf(None))
+            .map_err(|e| mj_err("loading the generated MJCF", e))?;
+        let id = |t: MjtObjBase, name: &str| {
+            model
+                .name_to_id(t, name)
+                .ok_or_else(|| mj_err("model", format!("no {name}")))
+        };
         let jx = id(MjtObjBase::mjOBJ_JOINT, "plate_x")?;
         let jp = id(MjtObjBase::mjOBJ_JOINT, "finger_press")?;
         let pad_top = id(MjtObjBase::mjOBJ_GEOM, "pad_top")? as i32;
@@ -98,22 +103,43 @@ impl Testbed {
     pub fn joints(&self) -> (Vector3<f64>, Vector3<f64>) {
         let q = self.data.qpos();
         let v = self.data.qvel();
-        (Vector3::new(q[0], q[1], q[2]), Vector3::new(v[0], v[1], v[2]))
+        (
+            Vector3::new(q[0], q[1], q[2]),
+            Vector3::new(v[0], v[1], v[2]),
+        )
     }
 
     /// The body-frame grasp `r_fᴮ` (pad centre relative to the plate) from the plate's joints.
     pub fn relative_pose(&self) -> Vector3<f64> {
         let q = self.data.qpos();
-        let (px, py, phi) = (q[self.plate_qpos], q[self.plate_qpos + 1], q[self.plate_qpos + 2]);
+        let (px, py, phi) = (
+            q[self.plate_qpos],
+            q[self.plate_qpos + 1],
+            q[self.plate_qpos + 2],
+        );
         let (s, c) = phi.sin_cos();
         // r = R(φ)ᵀ(−p), r_θ = −φ
         Vector3::new(-(c * px + s * py), -(-s * px + c * py), -phi)
     }
 
+    /// Sets the plate's velocity relative to the hand (hand-frame axes, `[ẋ, ẏ, θ̇]`), as an
+    /// impulse would; used to measure the sliding friction.
+    pub fn set_relative_velocity(&mut self, v: &Vector3<f64>) {
+        let d = self.plate_dof;
+        let qvel = self.data.qvel_mut();
+        qvel[d] = v.x;
+        qvel[d + 1] = v.y;
+        qvel[d + 2] = v.z;
+    }
+
     /// The plate's velocity relative to the hand (hand-frame axes): `[ẋ, ẏ, θ̇]`.
     pub fn relative_velocity(&self) -> Vector3<f64> {
         let v = self.data.qvel();
-        Vector3::new(v[self.plate_dof], v[self.plate_dof + 1], v[self.plate_dof + 2])
+        Vector3::new(
+            v[self.plate_dof],
+            v[self.plate_dof + 1],
+            v[self.plate_dof + 2],
+        )
     }
 
     /// Normal forces on the top and bottom pads (N), summed over their contacts this step.
@@ -132,7 +158,14 @@ impl Testbed {
 
     /// Computed-torque control of the arm to `(q_d, q̇_d, q̈_d)` with gains `kp`, `kd`, from the
     /// mass matrix and bias forces of the last step; torques clamp at the motor limits.
-    pub fn control(&mut self, q_d: &Vector3<f64>, qd_d: &Vector3<f64>, qdd_d: &Vector3<f64>, kp: f64, kd: f64) {
+    pub fn control(
+        &mut self,
+        q_d: &Vector3<f64>,
+        qd_d: &Vector3<f64>,
+        qdd_d: &Vector3<f64>,
+        kp: f64,
+        kd: f64,
+    ) {
         let (q, qd) = self.joints();
         let _ = self.data.full_m(&mut self.full_m);
         let nv = self.nv;
@@ -140,7 +173,12 @@ impl Testbed {
         let bias = self.data.qfrc_bias();
         let passive = self.data.qfrc_passive();
         let acc = qdd_d + (q_d - q) * kp + (qd_d - qd) * kd;
-        let tau = m * acc + Vector3::new(bias[0] - passive[0], bias[1] - passive[1], bias[2] - passive[2]);
+        let tau = m * acc
+            + Vector3::new(
+                bias[0] - passive[0],
+                bias[1] - passive[1],
+                bias[2] - passive[2],
+            );
         let lim = self.params.torque_limit;
         let ctrl = self.data.ctrl_mut();
         for i in 0..3 {
@@ -187,7 +225,15 @@ pub struct ExecutionOptions {
 
 impl Default for ExecutionOptions {
     fn default() -> Self {
-        Self { settle: 0.3, hold: 0.3, control_rate: 500.0, kp: 2500.0, kd: 100.0, vision_mm: 0.0, seed: 1 }
+        Self {
+            settle: 0.3,
+            hold: 0.3,
+            control_rate: 500.0,
+            kp: 2500.0,
+            kd: 100.0,
+            vision_mm: 0.0,
+            seed: 1,
+        }
     }
 }
 
@@ -248,12 +294,19 @@ fn wrap(a: f64) -> f64 {
 }
 
 fn grasp_error(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 2] {
-    [1e3 * (a.xy() - b.xy()).norm(), wrap(a.z - b.z).abs().to_degrees()]
+    [
+        1e3 * (a.xy() - b.xy()).norm(),
+        wrap(a.z - b.z).abs().to_degrees(),
+    ]
 }
 
 /// Places the plate at the reference's initial grasp, settles, tracks the joint reference at
 /// the control rate, holds, and measures.
-pub fn execute(testbed: &mut Testbed, reference: &JointReference, opts: &ExecutionOptions) -> Result<ExecutionReport> {
+pub fn execute(
+    testbed: &mut Testbed,
+    reference: &JointReference,
+    opts: &ExecutionOptions,
+) -> Result<ExecutionReport> {
     check::non_negative("settle", opts.settle)?;
     check::non_negative("hold", opts.hold)?;
     check::positive("control_rate", opts.control_rate)?;
@@ -275,12 +328,19 @@ pub fn execute(testbed: &mut Testbed, reference: &JointReference, opts: &Executi
     let mut samples = Vec::with_capacity((n_settle + n_motion + n_hold + 1) as usize);
     let mut steps = 0usize;
     let r_at = |samples: &Vec<SimSample>, t: f64| -> Option<Vector3<f64>> {
-        samples.iter().find(|s| s.t >= t - 1e-9).map(|s| Vector3::from(s.r_b))
+        samples
+            .iter()
+            .find(|s| s.t >= t - 1e-9)
+            .map(|s| Vector3::from(s.r_b))
     };
     for k in -n_settle..=(n_motion + n_hold) {
         let t = k as f64 * tick;
         let rp = reference.at(t.clamp(0.0, total));
-        let (qd_d, qdd_d) = if t < 0.0 || t > total { (Vector3::zeros(), Vector3::zeros()) } else { (rp.qd, rp.qdd) };
+        let (qd_d, qdd_d) = if t < 0.0 || t > total {
+            (Vector3::zeros(), Vector3::zeros())
+        } else {
+            (rp.qd, rp.qdd)
+        };
         testbed.control(&rp.q, &qd_d, &qdd_d, opts.kp, opts.kd);
         let (top, bottom) = testbed.pad_normal_forces();
         let r = testbed.relative_pose();
@@ -309,11 +369,18 @@ pub fn execute(testbed: &mut Testbed, reference: &JointReference, opts: &Executi
     let planned_start = reference.at(0.0).r_b;
     let e = grasp_error(&planned_end, &r_end);
     // tracking error over the motion
-    let motion: Vec<&SimSample> = samples.iter().filter(|s| s.t >= 0.0 && s.t <= total).collect();
+    let motion: Vec<&SimSample> = samples
+        .iter()
+        .filter(|s| s.t >= 0.0 && s.t <= total)
+        .collect();
     let mut mean = [0.0; 3];
     let mut sq = [0.0; 3];
     for s in &motion {
-        let d = [1e3 * (s.hand[0] - s.hand_planned[0]), 1e3 * (s.hand[1] - s.hand_planned[1]), wrap(s.hand[2] - s.hand_planned[2]).to_degrees()];
+        let d = [
+            1e3 * (s.hand[0] - s.hand_planned[0]),
+            1e3 * (s.hand[1] - s.hand_planned[1]),
+            wrap(s.hand[2] - s.hand_planned[2]).to_degrees(),
+        ];
         for i in 0..3 {
             mean[i] += d[i].abs();
             sq[i] += d[i] * d[i];
@@ -324,11 +391,17 @@ pub fn execute(testbed: &mut Testbed, reference: &JointReference, opts: &Executi
     let std = [0, 1, 2].map(|i| (sq[i] / n - (mean[i] / n).powi(2)).max(0.0).sqrt());
     // vision noise on what the loop gets to see
     let mut rng = rand::rngs::StdRng::seed_from_u64(opts.seed);
-    let noise = Normal::new(0.0, (opts.vision_mm * 1e-3).max(1e-300)).map_err(|e| mj_err("noise", e))?;
-    let noise_th = Normal::new(0.0, (opts.vision_mm * 0.1f64.to_radians()).max(1e-300)).map_err(|e| mj_err("noise", e))?;
+    let noise =
+        Normal::new(0.0, (opts.vision_mm * 1e-3).max(1e-300)).map_err(|e| mj_err("noise", e))?;
+    let noise_th = Normal::new(0.0, (opts.vision_mm * 0.1f64.to_radians()).max(1e-300))
+        .map_err(|e| mj_err("noise", e))?;
     let mut measure = |r: &Vector3<f64>| -> [f64; 3] {
         if opts.vision_mm > 0.0 {
-            [r.x + noise.sample(&mut rng), r.y + noise.sample(&mut rng), r.z + noise_th.sample(&mut rng)]
+            [
+                r.x + noise.sample(&mut rng),
+                r.y + noise.sample(&mut rng),
+                r.z + noise_th.sample(&mut rng),
+            ]
         } else {
             [r.x, r.y, r.z]
         }
@@ -352,4 +425,3 @@ pub fn execute(testbed: &mut Testbed, reference: &JointReference, opts: &Executi
         samples,
     })
 }
-

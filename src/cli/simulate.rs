@@ -1,0 +1,167 @@
+//! `slidegrasp simulate` and `slidegrasp model`.
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+use serde_json::json;
+
+use super::{CliError, Report};
+use crate::simulation::{
+    ExecutionOptions, JointReference, KEYFRAME_Q, Testbed, TestbedParams, execute,
+};
+
+/// Arguments of `simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// A plan CSV written by `slidegrasp plan --out`.
+    #[arg(long)]
+    pub plan: PathBuf,
+    /// Friction coefficient of the simulated world (dimensionless).
+    #[arg(long = "mu-true", default_value_t = 0.16)]
+    pub mu_true: f64,
+    /// Vision noise on the measured grasp, σ in mm (0.5 is the paper's OptiTrack).
+    #[arg(long = "vision-mm", default_value_t = 0.0)]
+    pub vision_mm: f64,
+    /// Seed of the vision noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the simulated trajectory (500 Hz ticks) to this CSV (SI units, radians).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `model`.
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// Friction coefficient of the simulated pads.
+    #[arg(long = "mu-true", default_value_t = 0.16)]
+    pub mu_true: f64,
+    /// Write the MJCF here instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object (with the MJCF text) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn refuse_overwrite(path: &std::path::Path, force: bool) -> Result<(), CliError> {
+    if path.exists() && !force {
+        return Err(CliError::Input(format!(
+            "invalid out = {}: the file exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
+    crate::error::check::positive("mu-true", args.mu_true)?;
+    crate::error::check::non_negative("vision-mm", args.vision_mm)?;
+    if let Some(out) = &args.out {
+        refuse_overwrite(out, args.force)?;
+    }
+    let text = std::fs::read_to_string(&args.plan)
+        .map_err(|e| CliError::Input(format!("invalid plan = {}: {e}", args.plan.display())))?;
+    let reference = JointReference::from_csv(&text)?;
+    let params = TestbedParams {
+        mu_true: args.mu_true,
+        ..TestbedParams::default()
+    };
+    let mut tb = Testbed::new(&params)?;
+    let opts = ExecutionOptions {
+        vision_mm: args.vision_mm,
+        seed: args.seed,
+        ..ExecutionOptions::default()
+    };
+    let rep = execute(&mut tb, &reference, &opts)?;
+    if let Some(out) = &args.out {
+        let write = || -> std::io::Result<()> {
+            let mut w = std::io::BufWriter::new(std::fs::File::create(out)?);
+            writeln!(
+                w,
+                "t,r_x,r_y,r_theta,r_x_planned,r_y_planned,r_theta_planned,x_f,y_f,theta_f,x_f_planned,y_f_planned,theta_f_planned,q1,q2,q3,f_n_top,f_n_bottom"
+            )?;
+            for s in &rep.samples {
+                let v: Vec<String> = std::iter::once(s.t)
+                    .chain(s.r_b)
+                    .chain(s.r_b_planned)
+                    .chain(s.hand)
+                    .chain(s.hand_planned)
+                    .chain(s.q)
+                    .chain(s.normal)
+                    .map(|x| x.to_string())
+                    .collect();
+                writeln!(w, "{}", v.join(","))?;
+            }
+            w.flush()
+        };
+        write().map_err(|e| CliError::Failed(format!("writing {}: {e}", out.display())))?;
+    }
+    let json = json!({
+        "mu_true": args.mu_true,
+        "initial_r_b": rep.initial_r_b,
+        "planned_final_r_b": rep.planned_final_r_b,
+        "final_r_b": rep.final_r_b,
+        "measured_final_r_b": rep.measured_final_r_b,
+        "final_error_mm": rep.final_error_mm,
+        "final_error_deg": rep.final_error_deg,
+        "tracking_mean_abs": rep.tracking_mean_abs,
+        "tracking_std": rep.tracking_std,
+        "creep_stick1": rep.creep_stick1,
+        "creep_stick2": rep.creep_stick2,
+        "slide_mm": rep.slide_mm,
+        "steps": rep.steps,
+        "sim_ms": rep.sim_ms,
+    });
+    let text = format!(
+        "simulated at mu_true = {}: final grasp off the plan by {:.3} mm / {:.3} deg\n\
+         hand tracking |e| mean (x mm, y mm, theta deg): {:.3?}, std {:.3?}\n\
+         creep stick1 {:.4?} (mm, deg), stick2 {:.4?}; slide {:.3} mm simulated vs {:.3} mm planned\n\
+         {} MuJoCo steps in {:.1} ms\n",
+        args.mu_true,
+        rep.final_error_mm,
+        rep.final_error_deg,
+        rep.tracking_mean_abs,
+        rep.tracking_std,
+        rep.creep_stick1,
+        rep.creep_stick2,
+        rep.slide_mm[0],
+        rep.slide_mm[1],
+        rep.steps,
+        rep.sim_ms
+    );
+    Ok(Report { json, text })
+}
+
+pub(super) fn run_model(args: &ModelArgs) -> Result<Report, CliError> {
+    crate::error::check::positive("mu-true", args.mu_true)?;
+    let params = TestbedParams {
+        mu_true: args.mu_true,
+        ..TestbedParams::default()
+    };
+    params.validate()?;
+    let xml = params.mjcf(Some(KEYFRAME_Q));
+    if let Some(out) = &args.out {
+        refuse_overwrite(out, args.force)?;
+        std::fs::write(out, &xml)
+            .map_err(|e| CliError::Failed(format!("writing {}: {e}", out.display())))?;
+    }
+    let text = if args.out.is_some() {
+        String::new()
+    } else {
+        xml.clone()
+    };
+    Ok(Report {
+        json: json!({ "mjcf": xml }),
+        text,
+    })
+}

@@ -1,0 +1,245 @@
+//! The MuJoCo testbed is a faithful world: the pinch presses with 2.06 / 2.54 N, holds without
+//! creep at rest and under 30 % of the friction limit, slides at μ_true within 2 % in every
+//! direction, and executes the §IX-A plan at μ_true = μ_plan to within a millimetre.
+use mujoco_rs::prelude::*;
+use nalgebra::Vector3;
+use slidegrasp::arm::ArmConfig;
+use slidegrasp::pinch::PinchParams;
+use slidegrasp::planning::{Phase, PlanRequest, PlannerOptions, plan};
+use slidegrasp::simulation::{
+    ExecutionOptions, JointReference, KEYFRAME_Q, RefPoint, Testbed, TestbedParams, execute,
+};
+
+const Q: [f64; 3] = KEYFRAME_Q;
+
+fn hold(tb: &mut Testbed, steps: usize) -> (f64, f64) {
+    let q = Vector3::from(Q);
+    let (mut top, mut bottom) = (0.0, 0.0);
+    for k in 0..steps {
+        if k % 2 == 0 {
+            tb.control(&q, &Vector3::zeros(), &Vector3::zeros(), 2500.0, 100.0);
+        }
+        tb.step();
+        let (a, b) = tb.pad_normal_forces();
+        top += a;
+        bottom += b;
+    }
+    (top / steps as f64, bottom / steps as f64)
+}
+
+#[test]
+fn the_model_file_is_current_and_holds_the_plate_in_stock_mujoco() {
+    let params = TestbedParams::default();
+    let file = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/wam146_pinch.xml"
+    ))
+    .unwrap();
+    assert_eq!(
+        file,
+        params.mjcf(Some(Q)),
+        "models/wam146_pinch.xml is stale: run `slidegrasp model --out models/wam146_pinch.xml --force`"
+    );
+    let model = MjModel::from_xml_string(&file).unwrap();
+    let mut data = model.make_data();
+    data.reset_keyframe(0).unwrap();
+    let q0 = data.qpos().to_vec();
+    for _ in 0..1000 {
+        data.step();
+    }
+    let q1 = data.qpos().to_vec();
+    // arm and plate x/y/θ unchanged; vertically the pads settle into the plate by MuJoCo's
+    // soft-contact depth (measured 1.1 mm for the top finger, 0.5 mm for the plate)
+    for i in [0, 1, 2, 4, 5, 6] {
+        assert!(
+            (q1[i] - q0[i]).abs() < 1e-6,
+            "qpos[{i}] moved {} ",
+            q1[i] - q0[i]
+        );
+    }
+    assert!(
+        q1[7].abs() < 2e-3 && q1[3].abs() < 2e-3,
+        "plate and top finger stay in the pinch: {q1:?}"
+    );
+}
+
+#[test]
+fn static_grasp_normal_forces_and_no_creep() {
+    let params = TestbedParams::default();
+    let (f1, f2) = (params.pinch.f_n1().abs(), params.pinch.f_n2());
+    for r_b in [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(-0.011, -0.022, 2.86),
+        Vector3::new(0.03, 0.0, 1.0),
+    ] {
+        let mut tb = Testbed::new(&params).unwrap();
+        tb.place(&Vector3::from(Q), &r_b);
+        hold(&mut tb, 200);
+        let r0 = tb.relative_pose();
+        let (top, bottom) = hold(&mut tb, 1000);
+        assert!((top / f1 - 1.0).abs() < 0.02, "top pad {top} N vs {f1}");
+        assert!(
+            (bottom / f2 - 1.0).abs() < 0.02,
+            "bottom pad {bottom} N vs {f2}"
+        );
+        let creep = 1e3 * (tb.relative_pose() - r0).xy().norm(); // mm over 1 s
+        assert!(creep < 0.05, "creep {creep} mm/s at {r_b}");
+    }
+}
+
+#[test]
+fn no_creep_while_the_hand_accelerates_at_30_percent_of_the_friction_limit() {
+    let params = TestbedParams::default();
+    let arm = slidegrasp::arm::Planar3R::new(params.arm.clone()).unwrap();
+    // joint 1 accelerates then decelerates: pad acceleration ≈ 0.3 μ Σf_N / m
+    let limit = params.mu_true * (params.pinch.f_n1().abs() + params.pinch.f_n2()) / params.pinch.m;
+    let reach = arm.forward(&Vector3::from(Q)).xy().norm();
+    let alpha = 0.28 * limit / reach;
+    let r_b = Vector3::new(-0.011, -0.022, 2.86);
+    let dt = 0.002;
+    let points: Vec<RefPoint> = (0..=250)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let (acc, w, dq) = if t < 0.25 {
+                (alpha, alpha * t, 0.5 * alpha * t * t)
+            } else {
+                let u = t - 0.25;
+                (
+                    -alpha,
+                    alpha * (0.25 - u),
+                    alpha * (0.03125 + 0.25 * u - 0.5 * u * u),
+                )
+            };
+            let q = Vector3::new(Q[0] + dq, Q[1], Q[2]);
+            RefPoint {
+                t,
+                phase: Phase::Stick1,
+                q,
+                qd: Vector3::new(w, 0.0, 0.0),
+                qdd: Vector3::new(acc, 0.0, 0.0),
+                q_f: arm.forward(&q),
+                r_b,
+            }
+        })
+        .collect();
+    let reference = JointReference::from_points(points).unwrap();
+    let mut tb = Testbed::new(&params).unwrap();
+    let rep = execute(
+        &mut tb,
+        &reference,
+        &ExecutionOptions {
+            hold: 0.0,
+            ..ExecutionOptions::default()
+        },
+    )
+    .unwrap();
+    let moved = rep.creep_stick1[0];
+    assert!(moved / 0.5 < 0.05, "creep {moved} mm over 0.5 s");
+}
+
+#[test]
+fn sliding_friction_matches_mu_true_in_every_direction() {
+    let params = TestbedParams::default();
+    let sum_n = params.pinch.f_n1().abs() + params.pinch.f_n2();
+    for k in 0..6 {
+        let b = k as f64 * std::f64::consts::PI / 3.0;
+        let mut tb = Testbed::new(&params).unwrap();
+        tb.place(&Vector3::from(Q), &Vector3::new(0.0, 0.0, 0.3));
+        hold(&mut tb, 300);
+        tb.set_relative_velocity(&Vector3::new(0.3 * b.cos(), 0.3 * b.sin(), 0.0));
+        let mut speed = Vec::new();
+        let q = Vector3::from(Q);
+        for s in 0..200 {
+            if s % 2 == 0 {
+                tb.control(&q, &Vector3::zeros(), &Vector3::zeros(), 2500.0, 100.0);
+            }
+            tb.step();
+            speed.push((tb.time(), tb.relative_velocity().xy().norm()));
+        }
+        // deceleration averaged over the slide from 0.25 to 0.05 m/s (single steps chatter)
+        let mid: Vec<_> = speed
+            .iter()
+            .filter(|(_, v)| *v < 0.25 && *v > 0.05)
+            .collect();
+        let (t0, v0) = mid[0];
+        let (t1, v1) = mid[mid.len() - 1];
+        let mu_eff = (v0 - v1) / (t1 - t0) * params.pinch.m / sum_n;
+        assert!(
+            (mu_eff / params.mu_true - 1.0).abs() < 0.02,
+            "direction {:.0}°: μ_eff = {mu_eff}",
+            b.to_degrees()
+        );
+        assert!(speed.last().unwrap().1 < 1e-3, "slide stops");
+    }
+}
+
+#[test]
+fn one_shot_section_ix_a_with_exact_friction_lands_within_a_millimetre() {
+    let req = PlanRequest {
+        r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
+        r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
+        params: PinchParams::default(),
+        arm: ArmConfig::default(),
+        options: PlannerOptions::default(),
+    };
+    let p = plan(&req).unwrap();
+    let reference = JointReference::from_plan(&p);
+    let mut tb = Testbed::new(&TestbedParams::default()).unwrap();
+    let rep = execute(&mut tb, &reference, &ExecutionOptions::default()).unwrap();
+    // Measured 0.88 mm / 0.60°: MuJoCo's pads slide at μ_eff ≈ 0.158-0.160 (−0.3…−1.3 %,
+    // see the test above), and this plan moves its final grasp by ~2.3 mm per 1 % of μ.
+    assert!(
+        rep.final_error_mm < 1.2 && rep.final_error_deg < 0.8,
+        "{} mm {} deg",
+        rep.final_error_mm,
+        rep.final_error_deg
+    );
+    // the hand follows the plan to a fraction of a millimetre
+    assert!(
+        rep.tracking_mean_abs[0] < 0.5
+            && rep.tracking_mean_abs[1] < 0.5
+            && rep.tracking_mean_abs[2] < 0.1,
+        "{:?}",
+        rep.tracking_mean_abs
+    );
+    assert!(
+        rep.creep_stick1[0] < 0.01,
+        "no slip before T1: {:?}",
+        rep.creep_stick1
+    );
+    // a world 1/16 less frictional overshoots by centimetres: the loop, not one shot, is the bar
+    let mut tb = Testbed::new(&TestbedParams {
+        mu_true: 0.15,
+        ..TestbedParams::default()
+    })
+    .unwrap();
+    let over = execute(&mut tb, &reference, &ExecutionOptions::default()).unwrap();
+    assert!(
+        over.final_error_mm > 5.0 && over.slide_mm[0] > over.slide_mm[1],
+        "{over:?}"
+    );
+}
+
+#[test]
+fn bad_testbed_parameters_are_errors() {
+    let e = Testbed::new(&TestbedParams {
+        mu_true: -0.1,
+        ..TestbedParams::default()
+    })
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("mu_true"), "{e}");
+    let e = Testbed::new(&TestbedParams {
+        timestep: 0.002,
+        ..TestbedParams::default()
+    })
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("timestep") && e.contains("0.001"), "{e}");
+    let e = JointReference::from_csv("t,phase\n0,stick1\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing column"), "{e}");
+}
