@@ -299,3 +299,69 @@ fn plan_bad_input_and_infeasible_goals() {
     let (code, _, err) = run(&["plan", "--init", "0,0,nan", "--goal", "0,0,180"]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn simulate_a_plan_csv_and_bad_plan_files() {
+    let dir = std::env::temp_dir().join(format!("slidegrasp-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("plan.csv");
+    let (code, _, err) = run(&[
+        "plan",
+        "--init",
+        "0,0,180",
+        "--goal",
+        "0.015,0,180",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&["simulate", "--plan", plan.to_str().unwrap(), "--json"]);
+    let e = v["final_error_mm"].as_f64().unwrap();
+    assert!(e < 2.0, "matched friction lands within 2 mm: {e}");
+    let v2 = json(&[
+        "simulate",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--mu-true",
+        "0.14",
+        "--json",
+    ]);
+    assert!(
+        v2["final_error_mm"].as_f64().unwrap() > e,
+        "less friction, more overshoot"
+    );
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "t,phase\n0,stick1\n").unwrap();
+    let (code, _, err) = run(&["simulate", "--plan", bad.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("missing column"), "{err}");
+    let (code, _, err) = run(&["simulate", "--plan", dir.join("nope.csv").to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = run(&[
+        "simulate",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--mu-true",
+        "-1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("mu-true"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn model_and_identify_ls() {
+    let v = json(&["model", "--json"]);
+    assert!(
+        v["mjcf"]
+            .as_str()
+            .unwrap()
+            .contains("<key name=\"pinch_at_rest\"")
+    );
+    let v = json(&["identify-ls", "--json"]);
+    assert!(v["radial_error"]["max_abs"].as_f64().unwrap() < 0.01);
+    assert!(v["probes"].as_array().unwrap().len() >= 34);
+    let (code, _, err) = run(&["identify-ls", "--gamma", "0.05"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("gamma_max"), "{err}");
+}

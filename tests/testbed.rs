@@ -243,3 +243,38 @@ fn bad_testbed_parameters_are_errors() {
         .to_string();
     assert!(e.contains("missing column"), "{e}");
 }
+
+#[test]
+fn simulated_pads_meet_the_soft_finger_limit_surface() {
+    use slidegrasp::simulation::identify_limit_surface;
+    let probes = identify_limit_surface(&TestbedParams::default(), 0.0).unwrap();
+    assert!(probes.len() >= 8 + 2 + 24);
+    for p in &probes {
+        // every steady slip meets a wrench on the model's limit surface (force μΣf_N,
+        // torsion c a μ Σf_N): measured 0.13 % worst
+        assert!(
+            p.radial_error.abs() < 0.01,
+            "{}: {}",
+            p.kind,
+            p.radial_error
+        );
+        if p.kind.starts_with("translation") || p.kind.starts_with("rotation") {
+            assert!(
+                p.direction_error_deg < 0.5,
+                "{}: {}°",
+                p.kind,
+                p.direction_error_deg
+            );
+        } else {
+            // MuJoCo's elliptic-cone solution for a mixed slip is not maximum dissipation in
+            // the LS metric: measured 14-15° toward torsion at COR 0.5a-2a. If this starts
+            // failing, MuJoCo changed and the README's note on it must be updated.
+            assert!(
+                p.direction_error_deg > 5.0 && p.direction_error_deg < 16.0,
+                "{}: {}°",
+                p.kind,
+                p.direction_error_deg
+            );
+        }
+    }
+}

@@ -38,6 +38,9 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Print (or write) the testbed's MJCF model, with a keyframe holding the plate at rest.
     Model(simulate::ModelArgs),
+    /// Identify the pads' limit surface in MuJoCo: steady relative twists against a still hand,
+    /// time-averaged friction wrench vs the model's A(γ) (radial and direction error).
+    IdentifyLs(simulate::IdentifyArgs),
 }
 
 /// Errors that end a command, with their exit code.
@@ -105,6 +108,7 @@ where
         Command::Plan(a) => (plan::run(a), a.json),
         Command::Simulate(a) => (simulate::run(a), a.json),
         Command::Model(a) => (simulate::run_model(a), a.json),
+        Command::IdentifyLs(a) => (simulate::run_identify(a), a.json),
     };
     match result {
         Ok(report) => {

@@ -16,6 +16,7 @@ use crate::planning::{
 
 /// Arguments of `plan`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct PlanArgs {
     /// Initial grasp r_init: finger relative to the plate, body frame, "x_m,y_m,theta_deg".
     #[arg(long, allow_hyphen_values = true, value_parser = parse_pose)]

@@ -12,6 +12,7 @@ use crate::simulation::{
 
 /// Arguments of `simulate`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// A plan CSV written by `slidegrasp plan --out`.
     #[arg(long)]
@@ -38,6 +39,7 @@ pub struct SimulateArgs {
 
 /// Arguments of `model`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ModelArgs {
     /// Friction coefficient of the simulated pads.
     #[arg(long = "mu-true", default_value_t = 0.16)]
@@ -164,4 +166,67 @@ pub(super) fn run_model(args: &ModelArgs) -> Result<Report, CliError> {
         json: json!({ "mjcf": xml }),
         text,
     })
+}
+
+/// Arguments of `identify-ls`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct IdentifyArgs {
+    /// Distance γ from the plate's CM to the pad centre (m), 0 ≤ γ ≤ γ_max.
+    #[arg(long, default_value_t = 0.0)]
+    pub gamma: f64,
+    /// Friction coefficient of the simulated pads.
+    #[arg(long = "mu-true", default_value_t = 0.16)]
+    pub mu_true: f64,
+    /// MuJoCo noslip iterations of the simulated world.
+    #[arg(long, default_value_t = 5)]
+    pub noslip: u32,
+    /// MuJoCo impratio of the simulated world.
+    #[arg(long, default_value_t = 10.0)]
+    pub impratio: f64,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn run_identify(args: &IdentifyArgs) -> Result<Report, CliError> {
+    crate::error::check::finite("gamma", args.gamma)?;
+    crate::error::check::positive("mu-true", args.mu_true)?;
+    let params = TestbedParams {
+        mu_true: args.mu_true,
+        noslip_iterations: args.noslip,
+        impratio: args.impratio,
+        ..TestbedParams::default()
+    };
+    let probes = crate::simulation::identify_limit_surface(&params, args.gamma)?;
+    let radial: Vec<f64> = probes.iter().map(|p| p.radial_error).collect();
+    let dirs: Vec<f64> = probes.iter().map(|p| p.direction_error_deg).collect();
+    let stats = |v: &[f64]| {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let max_abs = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        json!({"mean": mean, "max_abs": max_abs})
+    };
+    let json = json!({
+        "gamma": args.gamma,
+        "mu_true": args.mu_true,
+        "radial_error": stats(&radial),
+        "direction_error_deg": stats(&dirs),
+        "probes": probes,
+    });
+    let mut text = format!(
+        "limit-surface identification at gamma = {} m, mu_true = {}\n",
+        args.gamma, args.mu_true
+    );
+    for p in &probes {
+        text.push_str(&format!(
+            "  {:<40} radial {:+.4}  direction {:6.2} deg\n",
+            p.kind, p.radial_error, p.direction_error_deg
+        ));
+    }
+    text.push_str(&format!(
+        "radial error {}, direction error (deg) {}\n",
+        stats(&radial),
+        stats(&dirs)
+    ));
+    Ok(Report { json, text })
 }

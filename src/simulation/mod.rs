@@ -4,10 +4,12 @@
 //! ([`execute`]). MuJoCo is an independent world: it knows nothing of the planner's model
 //! beyond the physical parameters, so planned vs simulated means something.
 
+mod identify;
 mod model;
 mod reference;
 mod testbed;
 
+pub use identify::{LsProbe, identify_limit_surface};
 pub use model::{KEYFRAME_Q, TestbedParams};
 pub use reference::{JointReference, RefPoint};
 pub use testbed::{ExecutionOptions, ExecutionReport, SimSample, Testbed, execute};

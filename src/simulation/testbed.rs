@@ -132,6 +132,21 @@ impl Testbed {
         qvel[d + 2] = v.z;
     }
 
+    /// Servoes the plate's relative velocity to `v` (as [`Testbed::set_relative_velocity`]) by
+    /// a generalized force with time constant `tau` (s), for this step; returns that force
+    /// (N, N, N·m about the plate CM, hand axes). In steady sliding it balances the friction.
+    pub fn servo_plate(&mut self, v: &Vector3<f64>, tau: f64) -> Vector3<f64> {
+        let d = self.plate_dof;
+        let (m, i) = (self.params.pinch.m, self.params.pinch.inertia);
+        let e = v - self.relative_velocity();
+        let f = Vector3::new(m * e.x / tau, m * e.y / tau, i * e.z / tau);
+        let applied = self.data.qfrc_applied_mut();
+        applied[d] = f.x;
+        applied[d + 1] = f.y;
+        applied[d + 2] = f.z;
+        f
+    }
+
     /// The plate's velocity relative to the hand (hand-frame axes): `[ẋ, ẏ, θ̇]`.
     pub fn relative_velocity(&self) -> Vector3<f64> {
         let v = self.data.qvel();
