@@ -11,6 +11,7 @@
 //! | [`arm`] | §IX: the planar 3R arm (WAM joints 1/4/6), Table I limits |
 //! | [`pinch`] | §VIII, App. B: the pinch-grasp pressure model and A(γ) |
 //! | [`planning`] | §VII, §IX-A: the three-phase planner (15 variables, SQP) |
+//! | [`scenario`] | §IX-B: the closed loop, μ estimation, scenario files |
 //! | [`simulation`] | §IX in MuJoCo: the MJCF testbed and plan execution |
 //! | [`cli`] | the `slidegrasp` command line |
 #![warn(missing_docs)]
@@ -23,6 +24,7 @@ pub mod friction;
 pub mod one_dof;
 pub mod pinch;
 pub mod planning;
+pub mod scenario;
 pub mod simulation;
 
 pub use error::{Error, Result};

@@ -8,6 +8,7 @@ use crate::error::Error;
 mod limit_surface;
 mod one_dof;
 mod plan;
+mod scenario;
 mod simulate;
 
 /// Dynamic in-hand sliding regrasps (Shi et al., IEEE T-RO 2017).
@@ -41,6 +42,9 @@ pub enum Command {
     /// Identify the pads' limit surface in MuJoCo: steady relative twists against a still hand,
     /// time-averaged friction wrench vs the model's A(γ) (radial and direction error).
     IdentifyLs(simulate::IdentifyArgs),
+    /// §IX-B: the closed loop on a scenario file: plan, execute in MuJoCo, measure, estimate μ,
+    /// replan, until within tolerance. Exit 0 within tolerance, 1 outside it or infeasible.
+    Scenario(scenario::ScenarioArgs),
 }
 
 /// Errors that end a command, with their exit code.
@@ -102,6 +106,25 @@ where
             };
         }
     };
+    if let Command::Scenario(a) = &cli.command {
+        return match scenario::run_scenario(a) {
+            Ok((report, ok)) => {
+                if a.json {
+                    println!("{}", report.json);
+                } else {
+                    print!("{}", report.text);
+                }
+                if ok { 0 } else { 1 }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                match e {
+                    CliError::Input(_) => 2,
+                    CliError::Failed(_) => 1,
+                }
+            }
+        };
+    }
     let (result, json) = match &cli.command {
         Command::OneDof(a) => (one_dof::run(a), a.json),
         Command::LimitSurface(a) => (limit_surface::run(a), a.json),
@@ -109,6 +132,7 @@ where
         Command::Simulate(a) => (simulate::run(a), a.json),
         Command::Model(a) => (simulate::run_model(a), a.json),
         Command::IdentifyLs(a) => (simulate::run_identify(a), a.json),
+        Command::Scenario(_) => unreachable!("handled above"),
     };
     match result {
         Ok(report) => {

@@ -69,3 +69,57 @@ impl HandTrajectory for PiecewiseConstantAccel {
         }
     }
 }
+
+/// A hand motion known at sample times (e.g. measured in an execution): the cubic Hermite
+/// interpolant of the sampled poses and twists, with its own (consistent) derivatives; each
+/// sample interval is a piece. The samples' accelerations are not used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledHand {
+    t: Vec<f64>,
+    states: Vec<HandState>,
+}
+
+impl SampledHand {
+    /// From samples with strictly increasing times (at least two).
+    pub fn new(t: Vec<f64>, states: Vec<HandState>) -> crate::error::Result<Self> {
+        if t.len() < 2 || t.len() != states.len() || t.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(crate::error::Error::InvalidInput {
+                field: "sampled hand motion".into(),
+                value: format!("{} times, {} states", t.len(), states.len()),
+                limit: "at least two samples with increasing times".into(),
+            });
+        }
+        Ok(Self { t, states })
+    }
+}
+
+impl HandTrajectory for SampledHand {
+    fn knots(&self) -> Vec<f64> {
+        self.t.clone()
+    }
+
+    fn state(&self, piece: usize, t: f64) -> HandState {
+        let k = piece.min(self.t.len() - 2);
+        let (a, b) = (&self.states[k], &self.states[k + 1]);
+        let h = self.t[k + 1] - self.t[k];
+        let u = (t - self.t[k]) / h;
+        let (u2, u3) = (u * u, u * u * u);
+        let (v0, v1) = (a.qd * h, b.qd * h);
+        HandState {
+            q: a.q * (2.0 * u3 - 3.0 * u2 + 1.0)
+                + v0 * (u3 - 2.0 * u2 + u)
+                + b.q * (-2.0 * u3 + 3.0 * u2)
+                + v1 * (u3 - u2),
+            qd: (a.q * (6.0 * u2 - 6.0 * u)
+                + v0 * (3.0 * u2 - 4.0 * u + 1.0)
+                + b.q * (-6.0 * u2 + 6.0 * u)
+                + v1 * (3.0 * u2 - 2.0 * u))
+                / h,
+            qdd: (a.q * (12.0 * u - 6.0)
+                + v0 * (6.0 * u - 4.0)
+                + b.q * (6.0 - 12.0 * u)
+                + v1 * (6.0 * u - 2.0))
+                / (h * h),
+        }
+    }
+}

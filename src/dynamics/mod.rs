@@ -23,7 +23,7 @@ pub mod relative;
 pub mod sliding;
 pub mod sticking;
 
-pub use hand::{HandState, HandTrajectory, PiecewiseConstantAccel};
+pub use hand::{HandState, HandTrajectory, PiecewiseConstantAccel, SampledHand};
 pub use integrator::{ContactMode, IntegratorOptions, Sample, Simulation, SlipEvent, simulate};
 pub use relative::{RelativeMotion, T};
 pub use sliding::{SlidingAccel, forward_sliding, inverse_sliding, relative_twist};

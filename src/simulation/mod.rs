@@ -12,4 +12,4 @@ mod testbed;
 pub use identify::{LsProbe, identify_limit_surface};
 pub use model::{KEYFRAME_Q, TestbedParams};
 pub use reference::{JointReference, RefPoint};
-pub use testbed::{ExecutionOptions, ExecutionReport, SimSample, Testbed, execute};
+pub use testbed::{ExecutionOptions, ExecutionReport, SimSample, Testbed, execute, execute_from};

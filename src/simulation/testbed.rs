@@ -267,8 +267,30 @@ pub struct SimSample {
     pub hand_planned: [f64; 3],
     /// Simulated joint positions.
     pub q: [f64; 3],
+    /// Simulated joint velocities.
+    pub qd: [f64; 3],
     /// Pad normal forces (top, bottom), N.
     pub normal: [f64; 2],
+}
+
+impl ExecutionReport {
+    /// The executed hand motion from the motion start to the end of the hold, as the
+    /// simulated joints moved it (pose and twist by forward kinematics at the control ticks).
+    pub fn executed_hand(&self, arm: &Planar3R) -> Result<crate::dynamics::SampledHand> {
+        let s: Vec<&SimSample> = self.samples.iter().filter(|s| s.t >= -1e-12).collect();
+        let mut t = Vec::with_capacity(s.len());
+        let mut states = Vec::with_capacity(s.len());
+        for x in &s {
+            let js = crate::arm::JointState {
+                q: Vector3::from(x.q),
+                qd: Vector3::from(x.qd),
+                qdd: Vector3::zeros(),
+            };
+            t.push(x.t.max(0.0));
+            states.push(arm.hand_state(&js));
+        }
+        crate::dynamics::SampledHand::new(t, states)
+    }
 }
 
 /// What an execution measured.
@@ -322,6 +344,19 @@ pub fn execute(
     reference: &JointReference,
     opts: &ExecutionOptions,
 ) -> Result<ExecutionReport> {
+    let start = reference.at(0.0).r_b;
+    execute_from(testbed, reference, opts, &start)
+}
+
+/// [`execute`] with the plate placed at `start_r_b` (the true grasp, which a noisy
+/// measurement may have put elsewhere than the plan's initial grasp).
+pub fn execute_from(
+    testbed: &mut Testbed,
+    reference: &JointReference,
+    opts: &ExecutionOptions,
+    start_r_b: &Vector3<f64>,
+) -> Result<ExecutionReport> {
+    check::finite_all("start grasp", start_r_b.as_slice())?;
     check::non_negative("settle", opts.settle)?;
     check::non_negative("hold", opts.hold)?;
     check::positive("control_rate", opts.control_rate)?;
@@ -333,7 +368,7 @@ pub fn execute(
     let per_tick = ((1.0 / opts.control_rate) / dt).round().max(1.0) as usize;
     let tick = per_tick as f64 * dt;
     let first = reference.at(0.0);
-    testbed.place(&first.q, &first.r_b);
+    testbed.place(&first.q, start_r_b);
     testbed.press();
     let total = reference.duration();
     let (t1, t2) = reference.phase_boundaries();
@@ -369,6 +404,7 @@ pub fn execute(
             hand: testbed.hand_pose().into(),
             hand_planned: rp.q_f.into(),
             q: testbed.joints().0.into(),
+            qd: testbed.joints().1.into(),
             normal: [top, bottom],
         });
         for _ in 0..per_tick {
@@ -381,7 +417,7 @@ pub fn execute(
     let r2 = r_at(&samples, t2).unwrap_or(r1);
     let r_end = testbed.relative_pose();
     let planned_end = reference.at(total).r_b;
-    let planned_start = reference.at(0.0).r_b;
+    let planned_start = first.r_b;
     let e = grasp_error(&planned_end, &r_end);
     // tracking error over the motion
     let motion: Vec<&SimSample> = samples

@@ -1,0 +1,14 @@
+//! Scenarios (§IX-B): iterative planning and execution in closed loop with the MuJoCo testbed,
+//! and friction estimation from the observed slip (the paper's open problem 6).
+//!
+//! The loop: measure `r_fᴮ` → plan at the current μ estimate → execute in MuJoCo at μ_true →
+//! measure → (estimate μ) → replan from the measured grasp, until within tolerance or
+//! `max_iterations`. See [`Scenario`] for the file schema and [`run`] for the loop.
+
+mod config;
+mod estimate;
+mod runner;
+
+pub use config::{Estimator, Scenario};
+pub use estimate::{MuEstimate, estimate_mu};
+pub use runner::{IterationRecord, LoopObserver, ScenarioReport, Verdict, run};

@@ -1,0 +1,229 @@
+//! The closed loop of §IX-B.
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::config::{Estimator, Scenario};
+use super::estimate::{MuEstimate, estimate_mu};
+use crate::arm::Planar3R;
+use crate::error::{Error, Result};
+use crate::pinch::PinchParams;
+use crate::planning::{Plan, PlanRequest, PlannerOptions, plan};
+use crate::simulation::{
+    ExecutionOptions, ExecutionReport, JointReference, Testbed, TestbedParams, execute_from,
+};
+
+/// One plan-execute-measure iteration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IterationRecord {
+    /// 1-based.
+    pub iteration: usize,
+    /// μ the plan used.
+    pub mu_plan: f64,
+    /// Measured grasp before (m, m, deg).
+    pub initial: [f64; 3],
+    /// Planned final grasp (the goal).
+    pub planned_final: [f64; 3],
+    /// Simulated final grasp, true (m, m, deg).
+    pub simulated_final: [f64; 3],
+    /// Measured final grasp (with vision noise).
+    pub measured_final: [f64; 3],
+    /// True final error to the goal (mm, deg).
+    pub error: [f64; 2],
+    /// μ estimate after this iteration (the next plan's μ).
+    pub mu_estimate: f64,
+    /// How the estimate came about, if estimated.
+    pub estimate: Option<MuEstimate>,
+    /// Phase durations of the plan (s).
+    pub t: [f64; 3],
+    /// Planning time (ms).
+    pub plan_ms: f64,
+    /// Simulation time (ms).
+    pub sim_ms: f64,
+    /// Estimation time (ms).
+    pub estimate_ms: f64,
+}
+
+/// How a scenario ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "verdict", rename_all = "kebab-case")]
+pub enum Verdict {
+    /// The measured grasp is within tolerance.
+    Success,
+    /// The iterations ran out outside tolerance.
+    OutsideTolerance,
+    /// No plan exists at the current μ estimate.
+    Infeasible {
+        /// The μ it was planned with.
+        mu: f64,
+        /// If the estimate was a lower bound (no slip seen): the bound, μ ≥ this.
+        mu_at_least: Option<f64>,
+        /// The planner's reason (the binding constraint).
+        reason: String,
+    },
+}
+
+/// The outcome of [`run`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScenarioReport {
+    /// Scenario name.
+    pub name: String,
+    /// The world's μ.
+    pub mu_true: f64,
+    /// Every iteration.
+    pub iterations: Vec<IterationRecord>,
+    /// Whether the loop ended within tolerance.
+    pub success: bool,
+    /// True final error to the goal (mm).
+    pub final_error_mm: f64,
+    /// True final error to the goal (deg).
+    pub final_error_deg: f64,
+    /// The end.
+    pub verdict: Verdict,
+}
+
+/// Watches the loop (recordings, progress); the loop does not depend on it.
+pub trait LoopObserver {
+    /// After each iteration, with its plan and execution.
+    fn iteration(&mut self, _record: &IterationRecord, _plan: &Plan, _execution: &ExecutionReport) {
+    }
+}
+
+/// An observer that does nothing.
+impl LoopObserver for () {}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+fn deg(r: &Vector3<f64>) -> [f64; 3] {
+    [r.x, r.y, r.z.to_degrees()]
+}
+
+fn error(r: &Vector3<f64>, goal: &Vector3<f64>) -> [f64; 2] {
+    [
+        1e3 * (r.xy() - goal.xy()).norm(),
+        wrap(r.z - goal.z).abs().to_degrees(),
+    ]
+}
+
+/// Runs the loop: measure → plan → execute → measure (→ estimate μ) until within tolerance,
+/// out of iterations, or infeasible at the estimated μ.
+pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioReport> {
+    let world = TestbedParams {
+        pinch: s.pinch,
+        mu_true: s.mu_true,
+        arm: s.arm.clone(),
+        timestep: s.timestep,
+        ..TestbedParams::default()
+    };
+    let mut testbed = Testbed::new(&world)?;
+    let arm = Planar3R::new(s.arm.clone())?;
+    let mut r_true = s.initial;
+    let mut r_meas = s.initial;
+    let mut mu = s.mu_plan;
+    let mut records = Vec::new();
+    let within = |r: &Vector3<f64>| {
+        let e = error(r, &s.goal);
+        e[0] <= s.tolerance_mm && e[1] <= s.tolerance_deg
+    };
+    let mut verdict = Verdict::OutsideTolerance;
+    for k in 1..=s.max_iterations + 1 {
+        if within(&r_meas) {
+            verdict = Verdict::Success;
+            break;
+        }
+        if k > s.max_iterations {
+            break;
+        }
+        let req = PlanRequest {
+            r_init: r_meas,
+            r_goal: s.goal,
+            params: PinchParams { mu, ..s.pinch },
+            arm: s.arm.clone(),
+            options: PlannerOptions {
+                objective: s.objective,
+                margin: s.margin,
+                rate: s.rate,
+                ..PlannerOptions::default()
+            },
+        };
+        let t0 = Instant::now();
+        let p = match plan(&req) {
+            Ok(p) => p,
+            Err(e @ (Error::Infeasible { .. } | Error::ForwardCheckFailed { .. })) => {
+                let mu_at_least = records
+                    .last()
+                    .and_then(|r: &IterationRecord| r.estimate.and_then(|e| e.lower_bound));
+                verdict = Verdict::Infeasible {
+                    mu,
+                    mu_at_least,
+                    reason: e.to_string(),
+                };
+                break;
+            }
+            Err(e) => return Err(e),
+        };
+        let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let reference = JointReference::from_plan(&p);
+        let opts = ExecutionOptions {
+            settle: s.settle_hold[0],
+            hold: s.settle_hold[1],
+            kp: s.gains[0],
+            kd: s.gains[1],
+            vision_mm: s.vision_mm,
+            seed: s.seed.wrapping_add(k as u64),
+            ..ExecutionOptions::default()
+        };
+        let exec = execute_from(&mut testbed, &reference, &opts, &r_true)?;
+        let r_final = Vector3::from(exec.final_r_b);
+        let r_seen = Vector3::from(exec.measured_final_r_b);
+        let t1 = Instant::now();
+        let estimate = match s.estimator {
+            Estimator::None => None,
+            Estimator::Slip => {
+                let hand = exec.executed_hand(&arm)?;
+                Some(estimate_mu(
+                    &s.pinch,
+                    &hand,
+                    &p.trajectory(),
+                    &r_meas,
+                    &r_seen,
+                    mu,
+                )?)
+            }
+        };
+        let estimate_ms = t1.elapsed().as_secs_f64() * 1e3;
+        let record = IterationRecord {
+            iteration: k,
+            mu_plan: mu,
+            initial: deg(&r_meas),
+            planned_final: deg(&s.goal),
+            simulated_final: deg(&r_final),
+            measured_final: deg(&r_seen),
+            error: error(&r_final, &s.goal),
+            mu_estimate: estimate.map(|e| e.mu).unwrap_or(mu),
+            estimate,
+            t: [p.vars.t1, p.vars.t2, p.vars.t3],
+            plan_ms,
+            sim_ms: exec.sim_ms,
+            estimate_ms,
+        };
+        observer.iteration(&record, &p, &exec);
+        mu = record.mu_estimate;
+        records.push(record);
+        r_true = r_final;
+        r_meas = r_seen;
+    }
+    let e = error(&r_true, &s.goal);
+    Ok(ScenarioReport {
+        name: s.name.clone(),
+        mu_true: s.mu_true,
+        success: verdict == Verdict::Success,
+        final_error_mm: e[0],
+        final_error_deg: e[1],
+        iterations: records,
+        verdict,
+    })
+}

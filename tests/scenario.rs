@@ -1,0 +1,150 @@
+//! §IX-B in closed loop with MuJoCo: the slip estimator converges the paper's repositioning
+//! regrasp to 1 mm / 1° within three iterations from either side of the planning μ, the
+//! paper's fixed-μ loop does not, and a world at μ = 0.34 ends with an infeasibility verdict.
+use std::process::Command;
+
+use slidegrasp::scenario::{Scenario, Verdict, run};
+
+fn scenario(file: &str) -> Scenario {
+    let path = format!("{}/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    Scenario::from_toml(&std::fs::read_to_string(&path).unwrap(), file).unwrap()
+}
+
+#[test]
+fn repos_overshoots_once_then_the_slip_estimator_converges() {
+    let r = run(&scenario("repos.toml"), &mut ()).unwrap();
+    assert!(r.success, "{r:#?}");
+    assert!(r.iterations.len() <= 3);
+    assert!(r.final_error_mm <= 1.0 && r.final_error_deg <= 1.0);
+    let first = &r.iterations[0];
+    assert!(
+        first.error[0] > 5.0,
+        "μ_true 0.15 < μ_plan 0.16 overshoots: {:?}",
+        first.error
+    );
+    // the estimate lands near the world's μ (MuJoCo's effective μ is ~1 % below nominal)
+    assert!(
+        (first.mu_estimate - 0.15).abs() < 0.01,
+        "{}",
+        first.mu_estimate
+    );
+}
+
+#[test]
+fn repos_undershoot_converges_too() {
+    let r = run(&scenario("repos-undershoot.toml"), &mut ()).unwrap();
+    assert!(r.success && r.iterations.len() <= 3, "{r:#?}");
+    assert!(r.final_error_mm <= 1.0 && r.final_error_deg <= 1.0);
+    assert!(
+        r.iterations[0].error[0] > 5.0,
+        "μ_plan 0.14 < μ_true 0.16 undershoots"
+    );
+}
+
+#[test]
+fn the_papers_fixed_mu_loop_improves_but_does_not_converge() {
+    // measured: 14.5 mm, then ±4.4 mm alternating: a plan at 0.16 in a 0.15 world overshoots
+    // every time by about the same fraction of its (shrinking, then steady) slide
+    let r = run(&scenario("repos-none.toml"), &mut ()).unwrap();
+    assert!(!r.success);
+    assert_eq!(r.verdict, Verdict::OutsideTolerance);
+    assert_eq!(r.iterations.len(), 3);
+    assert!(
+        r.iterations
+            .iter()
+            .all(|i| i.mu_plan == 0.16 && i.mu_estimate == 0.16)
+    );
+    assert!(r.iterations[1].error[0] < r.iterations[0].error[0]);
+    assert!(r.final_error_mm > 1.0);
+}
+
+#[test]
+fn matched_friction_lands_in_one_shot() {
+    // 0.88 mm / 0.60°: MuJoCo's pads slide ~1 % below μ = 0.16 and this plan moves ~2.3 mm per 1 % μ
+    let r = run(&scenario("matched.toml"), &mut ()).unwrap();
+    assert!(r.success && r.iterations.len() == 1, "{r:#?}");
+    assert!(r.iterations[0].error[0] < 1.0);
+}
+
+#[test]
+fn vision_noise_still_converges_within_2_mm() {
+    let r = run(&scenario("noisy.toml"), &mut ()).unwrap();
+    assert!(r.success && r.iterations.len() <= 3, "{r:#?}");
+    assert!(r.final_error_mm <= 2.0 && r.final_error_deg <= 2.0);
+    // the loop saw noisy grasps: the measured and true finals differ
+    let it = &r.iterations[0];
+    assert!(it.measured_final != it.simulated_final);
+}
+
+#[test]
+fn a_world_at_mu_0_34_ends_infeasible_with_exit_code_1() {
+    let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+        .args([
+            "scenario",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/repos-mu034.toml"),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["success"], false);
+    assert_eq!(v["verdict"]["verdict"], "infeasible");
+    let bound = v["verdict"]["mu_at_least"].as_f64().unwrap();
+    assert!(
+        bound > 0.2 && bound <= 0.34,
+        "no slip observed bounds μ from below: {bound}"
+    );
+    assert!(
+        v["verdict"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("no feasible plan")
+    );
+}
+
+#[test]
+fn bad_scenario_files_name_the_key_and_exit_2() {
+    let dir = std::env::temp_dir().join(format!("slidegrasp-scn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[friction]\nmu_pla = 0.1\n",
+            "mu_pla",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[friction]\nmu_true = -0.1\n",
+            "friction.mu_true",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.05, 0, 180]\n",
+            "grasp.goal",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[loop]\nestimator = \"magic\"\n",
+            "magic",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0]\ngoal = [0.01, 0, 180]\n",
+            "initial",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 0.01\n",
+            "simulation.timestep",
+        ),
+        ("[grasp\n", "scenario"),
+    ];
+    for (i, (text, key)) in cases.iter().enumerate() {
+        let path = dir.join(format!("bad{i}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+            .args(["scenario", path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text}: {err}");
+        assert!(err.contains(key), "{text}: {err:?} should name {key}");
+        assert!(!err.contains("panicked"));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
