@@ -13,6 +13,7 @@
 //! | [`planning`] | §VII, §IX-A: the three-phase planner (15 variables, SQP) |
 //! | [`scenario`] | §IX-B: the closed loop, μ estimation, scenario files |
 //! | [`simulation`] | §IX in MuJoCo: the MJCF testbed and plan execution |
+//! | [`recording`] | Rerun recordings of the loop (an observer) |
 //! | [`cli`] | the `slidegrasp` command line |
 #![warn(missing_docs)]
 
@@ -24,6 +25,7 @@ pub mod friction;
 pub mod one_dof;
 pub mod pinch;
 pub mod planning;
+pub mod recording;
 pub mod scenario;
 pub mod simulation;
 

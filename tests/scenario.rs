@@ -148,3 +148,38 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn repeatability_batch_summarises_ten_seeded_trials() {
+    use slidegrasp::scenario::run_batch;
+    let s = scenario("repeatability.toml");
+    let b = run_batch(&s).unwrap();
+    assert_eq!(b.trials, 10);
+    assert_eq!(b.reports.len(), 10);
+    // every trial started somewhere else (±3 mm / ±3°) and was seeded: distinct first errors
+    let firsts: std::collections::BTreeSet<u64> = b
+        .reports
+        .iter()
+        .map(|r| r.iterations[0].error[0].to_bits())
+        .collect();
+    assert_eq!(firsts.len(), 10);
+    for spread in b
+        .error_mm
+        .iter()
+        .flatten()
+        .chain(b.plan_ms.iter().flatten())
+    {
+        assert!(
+            spread.min <= spread.q1
+                && spread.q1 <= spread.median
+                && spread.median <= spread.q3
+                && spread.q3 <= spread.max
+        );
+    }
+    // measured: 100 % within 2 mm / 2° (median 13.9 mm after the first try, 0.9 mm after the second)
+    assert!(b.success_rate >= 0.9, "{}", b.success_rate);
+    assert!(b.error_mm[1].unwrap().median < b.error_mm[0].unwrap().median);
+    // the same seed gives the same batch
+    let again = run_batch(&s).unwrap();
+    assert_eq!(again.reports[3].final_error_mm, b.reports[3].final_error_mm);
+}

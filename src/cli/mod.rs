@@ -45,6 +45,9 @@ pub enum Command {
     /// §IX-B: the closed loop on a scenario file: plan, execute in MuJoCo, measure, estimate μ,
     /// replan, until within tolerance. Exit 0 within tolerance, 1 outside it or infeasible.
     Scenario(scenario::ScenarioArgs),
+    /// §IX-C: repeatability, many closed loops from randomized initial grasps in parallel;
+    /// per-iteration error and planning-time quartiles. Exit 0 when every trial succeeds.
+    Batch(scenario::BatchArgs),
 }
 
 /// Errors that end a command, with their exit code.
@@ -83,8 +86,12 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = match Cli::try_parse_from(args) {
-        Ok(cli) => cli,
+    use clap::{CommandFactory, FromArgMatches};
+    let parsed = Cli::command()
+        .try_get_matches_from(args)
+        .and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let (cli, matches) = match parsed {
+        Ok(v) => v,
         Err(e) => {
             use clap::error::ErrorKind;
             return match e.kind() {
@@ -106,42 +113,30 @@ where
             };
         }
     };
-    if let Command::Scenario(a) = &cli.command {
-        return match scenario::run_scenario(a) {
-            Ok((report, ok)) => {
-                if a.json {
-                    println!("{}", report.json);
-                } else {
-                    print!("{}", report.text);
-                }
-                if ok { 0 } else { 1 }
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                match e {
-                    CliError::Input(_) => 2,
-                    CliError::Failed(_) => 1,
-                }
-            }
-        };
-    }
+    let explicit_rerun = matches.subcommand_matches("scenario").is_some_and(|m| {
+        ["save", "spawn", "connect", "stdout"]
+            .iter()
+            .any(|id| m.value_source(id) == Some(clap::parser::ValueSource::CommandLine))
+    });
+    let done = |r: Result<Report, CliError>| r.map(|rep| (rep, true));
     let (result, json) = match &cli.command {
-        Command::OneDof(a) => (one_dof::run(a), a.json),
-        Command::LimitSurface(a) => (limit_surface::run(a), a.json),
-        Command::Plan(a) => (plan::run(a), a.json),
-        Command::Simulate(a) => (simulate::run(a), a.json),
-        Command::Model(a) => (simulate::run_model(a), a.json),
-        Command::IdentifyLs(a) => (simulate::run_identify(a), a.json),
-        Command::Scenario(_) => unreachable!("handled above"),
+        Command::OneDof(a) => (done(one_dof::run(a)), a.json),
+        Command::LimitSurface(a) => (done(limit_surface::run(a)), a.json),
+        Command::Plan(a) => (done(plan::run(a)), a.json),
+        Command::Simulate(a) => (done(simulate::run(a)), a.json),
+        Command::Model(a) => (done(simulate::run_model(a)), a.json),
+        Command::IdentifyLs(a) => (done(simulate::run_identify(a)), a.json),
+        Command::Scenario(a) => (scenario::run_scenario(a, explicit_rerun), a.json),
+        Command::Batch(a) => (scenario::run_batch_cli(a), a.json),
     };
     match result {
-        Ok(report) => {
+        Ok((report, ok)) => {
             if json {
                 println!("{}", report.json);
             } else {
                 print!("{}", report.text);
             }
-            0
+            if ok { 0 } else { 1 }
         }
         Err(e) => {
             eprintln!("error: {e}");

@@ -5,6 +5,7 @@ use clap::Args;
 use serde_json::json;
 
 use super::{CliError, Report};
+use crate::recording::RerunObserver;
 use crate::scenario::{Scenario, ScenarioReport, Verdict, run};
 
 /// Arguments of `scenario`.
@@ -21,10 +22,35 @@ pub struct ScenarioArgs {
     /// Print the report as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Do not write the default recording (next to --report, else ./<scenario>.rrd).
+    #[arg(long = "no-record")]
+    pub no_record: bool,
+    /// Where the Rerun recording goes (without any of these: a file, see --no-record).
+    #[command(flatten)]
+    pub rerun: rerun::clap::RerunArgs,
+}
+
+/// A path like `path` that does not exist yet (`name.rrd`, `name-1.rrd`, …).
+fn fresh(path: PathBuf) -> PathBuf {
+    if !path.exists() {
+        return path;
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    (1..)
+        .map(|k| path.with_file_name(format!("{stem}-{k}.rrd")))
+        .find(|p| !p.exists())
+        .unwrap_or(path)
 }
 
 /// Runs a scenario; the exit code follows the verdict (0 within tolerance, 1 otherwise).
-pub(super) fn run_scenario(args: &ScenarioArgs) -> Result<(Report, bool), CliError> {
+/// `rerun_explicit` tells whether the user chose a Rerun sink (--save/--spawn/--connect/--stdout).
+pub(super) fn run_scenario(
+    args: &ScenarioArgs,
+    rerun_explicit: bool,
+) -> Result<(Report, bool), CliError> {
     let text = std::fs::read_to_string(&args.file)
         .map_err(|e| CliError::Input(format!("invalid scenario = {}: {e}", args.file.display())))?;
     let name = args
@@ -42,7 +68,39 @@ pub(super) fn run_scenario(args: &ScenarioArgs) -> Result<(Report, bool), CliErr
             path.display()
         )));
     }
-    let report = run(&scenario, &mut ())?;
+    let recording = if rerun_explicit {
+        let (rec, guard) = args
+            .rerun
+            .init("slidegrasp")
+            .map_err(|e| CliError::Failed(format!("rerun: {e}")))?;
+        Some((rec, Some(guard), None))
+    } else if args.no_record {
+        None
+    } else {
+        let path = fresh(match &args.report {
+            Some(r) => r.with_extension("rrd"),
+            None => PathBuf::from(format!("{}.rrd", scenario.name)),
+        });
+        let rec = rerun::RecordingStreamBuilder::new("slidegrasp")
+            .save(&path)
+            .map_err(|e| CliError::Failed(format!("rerun: {e}")))?;
+        Some((rec, None, Some(path)))
+    };
+    let (report, recorded) = match recording {
+        Some((rec, _guard, path)) => {
+            let mut observer = RerunObserver::new(rec, scenario.arm.clone(), scenario.pinch);
+            let report = run(&scenario, &mut observer)?;
+            observer
+                .stream()
+                .flush_blocking()
+                .map_err(|e| CliError::Failed(format!("rerun: {e}")))?;
+            (report, path)
+        }
+        None => (run(&scenario, &mut ())?, None),
+    };
+    if let Some(p) = &recorded {
+        eprintln!("recording: {}", p.display());
+    }
     let json = serde_json::to_value(&report).map_err(|e| CliError::Failed(e.to_string()))?;
     if let Some(path) = &args.report {
         std::fs::write(
@@ -90,4 +148,67 @@ fn table(s: &Scenario, r: &ScenarioReport) -> String {
         Verdict::Infeasible { mu, mu_at_least: None, reason } => format!("infeasible at the estimated mu = {mu:.4}: {reason}\n"),
     });
     t
+}
+
+/// Arguments of `batch`.
+#[derive(Debug, Args)]
+pub struct BatchArgs {
+    /// A scenario file with a `[batch]` section (trials, spread_mm, spread_deg).
+    pub file: PathBuf,
+    /// Also write the batch report as JSON here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Overwrite `--report` if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the report as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs a repeatability batch; exit 0 when every trial ended within tolerance.
+pub(super) fn run_batch_cli(args: &BatchArgs) -> Result<(Report, bool), CliError> {
+    let text = std::fs::read_to_string(&args.file)
+        .map_err(|e| CliError::Input(format!("invalid scenario = {}: {e}", args.file.display())))?;
+    let name = args
+        .file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let scenario = Scenario::from_toml(&text, &name)?;
+    if let Some(path) = &args.report
+        && path.exists()
+        && !args.force
+    {
+        return Err(CliError::Input(format!(
+            "invalid report = {}: the file exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    let report = crate::scenario::run_batch(&scenario)?;
+    let json = serde_json::to_value(&report).map_err(|e| CliError::Failed(e.to_string()))?;
+    if let Some(path) = &args.report {
+        std::fs::write(
+            path,
+            serde_json::to_string_pretty(&json).unwrap_or_default(),
+        )
+        .map_err(|e| CliError::Failed(format!("writing {}: {e}", path.display())))?;
+    }
+    let mut t = format!(
+        "batch {}: {} trials, success rate {:.0} %\n",
+        scenario.name,
+        report.trials,
+        100.0 * report.success_rate
+    );
+    t.push_str("iter  error mm: min / q1 / median / q3 / max          plan ms: median (min-max)\n");
+    for (k, (e, p)) in report.error_mm.iter().zip(&report.plan_ms).enumerate() {
+        if let (Some(e), Some(p)) = (e, p) {
+            t.push_str(&format!(
+                "{:>4}  {:6.2} / {:6.2} / {:6.2} / {:6.2} / {:6.2}  (n={})   {:6.0} ({:.0}-{:.0})\n",
+                k + 1, e.min, e.q1, e.median, e.q3, e.max, e.n, p.median, p.min, p.max
+            ));
+        }
+    }
+    let ok = report.success_rate == 1.0;
+    Ok((Report { json, text: t }, ok))
 }

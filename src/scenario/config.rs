@@ -187,6 +187,36 @@ impl Default for GripperSection {
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct BatchSection {
+    trials: usize,
+    spread_mm: f64,
+    spread_deg: f64,
+}
+
+impl Default for BatchSection {
+    fn default() -> Self {
+        Self {
+            trials: 10,
+            spread_mm: 3.0,
+            spread_deg: 3.0,
+        }
+    }
+}
+
+/// Repeatability batches (§IX-C): `[batch] trials = 10, spread_mm = 3, spread_deg = 3`; each
+/// trial starts from the initial grasp moved uniformly within ± the spreads (seeded).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchSettings {
+    /// Number of trials.
+    pub trials: usize,
+    /// Half-width of the initial-position spread (mm).
+    pub spread_mm: f64,
+    /// Half-width of the initial-angle spread (deg).
+    pub spread_deg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct File {
     #[serde(default)]
@@ -210,6 +240,8 @@ struct File {
     gripper: GripperSection,
     #[serde(default)]
     arm: ArmConfig,
+    #[serde(default)]
+    batch: BatchSection,
 }
 
 fn default_seed() -> u64 {
@@ -257,6 +289,8 @@ pub struct Scenario {
     pub pinch: PinchParams,
     /// The arm.
     pub arm: ArmConfig,
+    /// Repeatability settings (used by `batch`).
+    pub batch: BatchSettings,
 }
 
 fn key_err(key: &str, value: f64, limit: &str) -> Error {
@@ -308,6 +342,11 @@ impl Scenario {
         check::non_negative("simulation.kd", f.simulation.kd)?;
         check::non_negative("simulation.settle", f.simulation.settle)?;
         check::non_negative("simulation.hold", f.simulation.hold)?;
+        if f.batch.trials == 0 {
+            return Err(key_err("batch.trials", 0.0, ">= 1"));
+        }
+        check::non_negative("batch.spread_mm", f.batch.spread_mm)?;
+        check::non_negative("batch.spread_deg", f.batch.spread_deg)?;
         check::positive("object.m", f.object.m)?;
         check::positive("object.inertia", f.object.inertia)?;
         check::finite("object.alpha_deg", f.object.alpha_deg)?;
@@ -379,6 +418,11 @@ impl Scenario {
             settle_hold: [f.simulation.settle, f.simulation.hold],
             pinch,
             arm: f.arm,
+            batch: BatchSettings {
+                trials: f.batch.trials,
+                spread_mm: f.batch.spread_mm,
+                spread_deg: f.batch.spread_deg,
+            },
         })
     }
 }

@@ -5,10 +5,12 @@
 //! measure → (estimate μ) → replan from the measured grasp, until within tolerance or
 //! `max_iterations`. See [`Scenario`] for the file schema and [`run`] for the loop.
 
+mod batch;
 mod config;
 mod estimate;
 mod runner;
 
-pub use config::{Estimator, Scenario};
+pub use batch::{BatchReport, Spread, run_batch};
+pub use config::{BatchSettings, Estimator, Scenario};
 pub use estimate::{MuEstimate, estimate_mu};
 pub use runner::{IterationRecord, LoopObserver, ScenarioReport, Verdict, run};

@@ -1,0 +1,116 @@
+//! Repeatability (§IX-C): many closed loops from randomized initial grasps, in parallel.
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::config::Scenario;
+use super::runner::{ScenarioReport, run};
+use crate::error::Result;
+
+/// Median, quartiles and extremes of a sample (Fig. 18/19's boxes and whiskers).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Spread {
+    /// Smallest.
+    pub min: f64,
+    /// 25th percentile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// 75th percentile.
+    pub q3: f64,
+    /// Largest.
+    pub max: f64,
+    /// Sample size.
+    pub n: usize,
+}
+
+impl Spread {
+    /// Of a non-empty sample (None if empty).
+    pub fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            let x = p * (v.len() - 1) as f64;
+            let (i, f) = (x.floor() as usize, x.fract());
+            v[i] + (v[(i + 1).min(v.len() - 1)] - v[i]) * f
+        };
+        Some(Self {
+            min: v[0],
+            q1: q(0.25),
+            median: q(0.5),
+            q3: q(0.75),
+            max: v[v.len() - 1],
+            n: v.len(),
+        })
+    }
+}
+
+/// The summary of a batch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchReport {
+    /// Trials run.
+    pub trials: usize,
+    /// Fraction that ended within tolerance.
+    pub success_rate: f64,
+    /// Per iteration: the final grasp error after it (mm).
+    pub error_mm: Vec<Option<Spread>>,
+    /// Per iteration: the final angle error after it (deg).
+    pub error_deg: Vec<Option<Spread>>,
+    /// Per iteration: planning time (ms).
+    pub plan_ms: Vec<Option<Spread>>,
+    /// Every trial's report.
+    pub reports: Vec<ScenarioReport>,
+}
+
+/// Runs `scenario.batch.trials` loops in parallel, trial i from the initial grasp moved
+/// uniformly within the spreads by a generator seeded with `seed + i`.
+pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
+    let b = scenario.batch;
+    let reports: Vec<ScenarioReport> = (0..b.trials)
+        .into_par_iter()
+        .map(|i| {
+            let mut rng = rand::rngs::StdRng::seed_from_u64(scenario.seed.wrapping_add(i as u64));
+            let d = 1e-3 * b.spread_mm;
+            let jitter = Vector3::new(
+                rng.random_range(-d..=d),
+                rng.random_range(-d..=d),
+                rng.random_range(-b.spread_deg..=b.spread_deg).to_radians(),
+            );
+            let mut s = scenario.clone();
+            s.initial += jitter;
+            s.seed = scenario.seed.wrapping_add(1000 + i as u64);
+            s.name = format!("{}#{i}", scenario.name);
+            run(&s, &mut ())
+        })
+        .collect::<Result<_>>()?;
+    let max_it = reports
+        .iter()
+        .map(|r| r.iterations.len())
+        .max()
+        .unwrap_or(0);
+    let per_iteration =
+        |f: &dyn Fn(&super::runner::IterationRecord) -> f64| -> Vec<Option<Spread>> {
+            (0..max_it)
+                .map(|k| {
+                    Spread::of(
+                        &reports
+                            .iter()
+                            .filter_map(|r| r.iterations.get(k).map(f))
+                            .collect::<Vec<_>>(),
+                    )
+                })
+                .collect()
+        };
+    Ok(BatchReport {
+        trials: b.trials,
+        success_rate: reports.iter().filter(|r| r.success).count() as f64 / b.trials as f64,
+        error_mm: per_iteration(&|it| it.error[0]),
+        error_deg: per_iteration(&|it| it.error[1]),
+        plan_ms: per_iteration(&|it| it.plan_ms),
+        reports,
+    })
+}
