@@ -278,3 +278,42 @@ fn simulated_pads_meet_the_soft_finger_limit_surface() {
         }
     }
 }
+
+#[test]
+fn the_patch_pad_model_is_an_independent_check() {
+    use slidegrasp::simulation::{PadModel, identify_limit_surface};
+    let params = TestbedParams {
+        pad_model: PadModel::Patch,
+        ..TestbedParams::default()
+    };
+    let mut tb = Testbed::new(&params).unwrap();
+    tb.place(&Vector3::from(Q), &Vector3::new(0.01, -0.01, 0.5));
+    hold(&mut tb, 300);
+    let (top, bottom) = hold(&mut tb, 500);
+    assert!(
+        (top / params.pinch.f_n1().abs() - 1.0).abs() < 0.02
+            && (bottom / params.pinch.f_n2() - 1.0).abs() < 0.02,
+        "{top} {bottom}"
+    );
+    let probes = identify_limit_surface(&params, 0.0).unwrap();
+    for p in &probes {
+        if p.kind.starts_with("translation") {
+            assert!(
+                p.radial_error.abs() < 0.01,
+                "{}: {}",
+                p.kind,
+                p.radial_error
+            );
+        }
+        if p.kind.starts_with("rotation") {
+            // seven points over-predict torsion (measured +21.8 % vs c = 0.63), as the issue's
+            // Python experiments found for multi-sphere pads
+            assert!(
+                p.radial_error > 0.1 && p.radial_error < 0.35,
+                "{}: {}",
+                p.kind,
+                p.radial_error
+            );
+        }
+    }
+}

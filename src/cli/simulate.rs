@@ -7,7 +7,7 @@ use serde_json::json;
 
 use super::{CliError, Report};
 use crate::simulation::{
-    ExecutionOptions, JointReference, KEYFRAME_Q, Testbed, TestbedParams, execute,
+    ExecutionOptions, JointReference, KEYFRAME_Q, PadModel, Testbed, TestbedParams, execute,
 };
 
 /// Arguments of `simulate`.
@@ -20,6 +20,9 @@ pub struct SimulateArgs {
     /// Friction coefficient of the simulated world (dimensionless).
     #[arg(long = "mu-true", default_value_t = 0.16)]
     pub mu_true: f64,
+    /// Pad contact model of the simulated world.
+    #[arg(long = "pad-model", value_enum, default_value_t = PadModel::SoftSphere)]
+    pub pad_model: PadModel,
     /// Vision noise on the measured grasp, σ in mm (0.5 is the paper's OptiTrack).
     #[arg(long = "vision-mm", default_value_t = 0.0)]
     pub vision_mm: f64,
@@ -76,6 +79,7 @@ pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
     let reference = JointReference::from_csv(&text)?;
     let params = TestbedParams {
         mu_true: args.mu_true,
+        pad_model: args.pad_model,
         ..TestbedParams::default()
     };
     let mut tb = Testbed::new(&params)?;
@@ -178,6 +182,9 @@ pub struct IdentifyArgs {
     /// Friction coefficient of the simulated pads.
     #[arg(long = "mu-true", default_value_t = 0.16)]
     pub mu_true: f64,
+    /// Pad contact model of the simulated world.
+    #[arg(long = "pad-model", value_enum, default_value_t = PadModel::SoftSphere)]
+    pub pad_model: PadModel,
     /// MuJoCo noslip iterations of the simulated world.
     #[arg(long, default_value_t = 5)]
     pub noslip: u32,
@@ -194,6 +201,7 @@ pub(super) fn run_identify(args: &IdentifyArgs) -> Result<Report, CliError> {
     crate::error::check::positive("mu-true", args.mu_true)?;
     let params = TestbedParams {
         mu_true: args.mu_true,
+        pad_model: args.pad_model,
         noslip_iterations: args.noslip,
         impratio: args.impratio,
         ..TestbedParams::default()

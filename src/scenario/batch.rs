@@ -70,6 +70,12 @@ pub struct BatchReport {
 /// uniformly within the spreads by a generator seeded with `seed + i`.
 pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
     let b = scenario.batch;
+    let progress = indicatif::ProgressBar::new(b.trials as u64);
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} trials, {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    progress.set_message(scenario.name.clone());
     let reports: Vec<ScenarioReport> = (0..b.trials)
         .into_par_iter()
         .map(|i| {
@@ -84,9 +90,12 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
             s.initial += jitter;
             s.seed = scenario.seed.wrapping_add(1000 + i as u64);
             s.name = format!("{}#{i}", scenario.name);
-            run(&s, &mut ())
+            let r = run(&s, &mut ());
+            progress.inc(1);
+            r
         })
         .collect::<Result<_>>()?;
+    progress.finish_and_clear();
     let max_it = reports
         .iter()
         .map(|r| r.iterations.len())

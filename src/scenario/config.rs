@@ -21,6 +21,7 @@
 //! margin = 0.1
 //! rate = 500.0
 //! [simulation]
+//! pad_model = "soft-sphere"  # or "patch" (7 points per pad)
 //! timestep = 0.001
 //! kp = 2500.0
 //! kd = 100.0
@@ -44,6 +45,7 @@ use crate::arm::ArmConfig;
 use crate::error::{Error, Result, check};
 use crate::pinch::PinchParams;
 use crate::planning::Objective;
+use crate::simulation::PadModel;
 
 /// How μ is updated between iterations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -125,6 +127,7 @@ impl Default for PlannerSection {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct SimulationSection {
+    pad_model: PadModel,
     timestep: f64,
     kp: f64,
     kd: f64,
@@ -135,6 +138,7 @@ struct SimulationSection {
 impl Default for SimulationSection {
     fn default() -> Self {
         Self {
+            pad_model: PadModel::SoftSphere,
             timestep: 0.001,
             kp: 2500.0,
             kd: 100.0,
@@ -281,6 +285,8 @@ pub struct Scenario {
     pub rate: f64,
     /// Simulation step (s).
     pub timestep: f64,
+    /// Pad contact model of the simulated world.
+    pub pad_model: PadModel,
     /// Tracking gains.
     pub gains: [f64; 2],
     /// Settle and hold times (s).
@@ -414,6 +420,7 @@ impl Scenario {
             margin: f.planner.margin,
             rate: f.planner.rate,
             timestep: f.simulation.timestep,
+            pad_model: f.simulation.pad_model,
             gains: [f.simulation.kp, f.simulation.kd],
             settle_hold: [f.simulation.settle, f.simulation.hold],
             pinch,

@@ -10,6 +10,6 @@ mod reference;
 mod testbed;
 
 pub use identify::{LsProbe, identify_limit_surface};
-pub use model::{KEYFRAME_Q, TestbedParams};
+pub use model::{KEYFRAME_Q, PadModel, TestbedParams};
 pub use reference::{JointReference, RefPoint};
 pub use testbed::{ExecutionOptions, ExecutionReport, SimSample, Testbed, execute, execute_from};

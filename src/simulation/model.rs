@@ -19,6 +19,19 @@ use crate::arm::ArmConfig;
 use crate::error::{Result, check};
 use crate::pinch::PinchParams;
 
+/// How each pad touches the plate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PadModel {
+    /// One sphere of radius a, condim 4: the soft-finger ellipsoid (force μf_N, torsion
+    /// c a μ f_N) at one contact point. The default.
+    SoftSphere,
+    /// Seven spheres of radius a/4 (one at the centre, six on a ring at 7a/9, which gives the
+    /// uniform disk's mean lever arm 2a/3), condim 3: torsion comes from the spread of the
+    /// contact points, an independent check on the soft-sphere model.
+    Patch,
+}
+
 /// The arm pose (rad) of the keyframe in `models/wam146_pinch.xml`.
 pub const KEYFRAME_Q: [f64; 3] = [-0.5, 1.5, 0.5];
 
@@ -34,6 +47,8 @@ pub struct TestbedParams {
     pub arm: ArmConfig,
     /// Simulation step (s), ≤ 1 ms.
     pub timestep: f64,
+    /// Pad contact model.
+    pub pad_model: PadModel,
     /// Contact `solref` time constant (s); ≥ 2 timesteps.
     pub solref_time: f64,
     /// Plate thickness (m).
@@ -60,6 +75,7 @@ impl Default for TestbedParams {
             mu_true: 0.16,
             arm: ArmConfig::default(),
             timestep: 0.001,
+            pad_model: PadModel::SoftSphere,
             solref_time: 0.002,
             plate_thickness: 0.003,
             noslip_iterations: 5,
@@ -132,6 +148,35 @@ impl TestbedParams {
             )
         };
         let [bx, by, bt] = self.arm.base;
+        let sr = self.solref_time;
+        let pad = |name: &str, up: bool, rgba: &str| -> String {
+            let side = if up { 1.0 } else { -1.0 };
+            match self.pad_model {
+                PadModel::SoftSphere => format!(
+                    r#"<geom name="{name}" type="sphere" pos="0 0 {z}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
+                    z = side * (0.5 * h + a)
+                ),
+                PadModel::Patch => {
+                    let rs = 0.25 * a;
+                    let ring = 7.0 / 9.0 * a;
+                    (0..7)
+                        .map(|k| {
+                            let (x, y) = if k == 0 {
+                                (0.0, 0.0)
+                            } else {
+                                let t = (k - 1) as f64 * std::f64::consts::FRAC_PI_3;
+                                (ring * t.cos(), ring * t.sin())
+                            };
+                            format!(
+                                r#"<geom name="{name}_{k}" type="sphere" pos="{x} {y} {z}" size="{rs}" mass="0.003" condim="3" friction="{mu} 0 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
+                                z = side * (0.5 * h + rs)
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join("\n              ")
+                }
+            }
+        };
         let key = keyframe
             .map(|q| {
                 format!(
@@ -170,10 +215,10 @@ impl TestbedParams {
           {c3}
           <body name="hand" pos="{l3} 0 0" euler="0 0 {tool}">
             <site name="contact_centre" pos="0 0 0" size="0.003"/>
-            <geom name="pad_bottom" type="sphere" pos="0 0 {zb}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="0.2 0.4 0.9 1"/>
+            {pad_bottom}
             <body name="finger_top" pos="0 0 0" gravcomp="1">
               <joint name="finger_press" type="slide" axis="0 0 1" damping="2"/>
-              <geom name="pad_top" type="sphere" pos="0 0 {zt}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="0.9 0.4 0.2 1"/>
+              {pad_top}
             </body>
             <body name="plate" pos="0 0 0">
               <joint name="plate_x" type="slide" axis="1 0 0"/>
@@ -212,10 +257,9 @@ impl TestbedParams {
             c2 = cap(l2, 0.03, self.link_mass[1]),
             c3 = cap(l3, 0.02, self.link_mass[2]),
             tool = self.arm.tool_angle,
-            zb = -(0.5 * h + a),
-            zt = 0.5 * h + a,
+            pad_bottom = pad("pad_bottom", false, "0.2 0.4 0.9 1"),
+            pad_top = pad("pad_top", true, "0.9 0.4 0.2 1"),
             hh = 0.5 * h,
-            sr = self.solref_time,
             m = p.m,
             t0 = self.torque_limit[0],
             t1 = self.torque_limit[1],

@@ -20,8 +20,8 @@ pub struct Testbed {
     plate_qpos: usize,
     plate_dof: usize,
     press_qpos: usize,
-    pad_top: i32,
-    pad_bottom: i32,
+    pad_top: Vec<i32>,
+    pad_bottom: Vec<i32>,
     nv: usize,
     full_m: Vec<f64>,
 }
@@ -46,8 +46,18 @@ impl Testbed {
         };
         let jx = id(MjtObjBase::mjOBJ_JOINT, "plate_x")?;
         let jp = id(MjtObjBase::mjOBJ_JOINT, "finger_press")?;
-        let pad_top = id(MjtObjBase::mjOBJ_GEOM, "pad_top")? as i32;
-        let pad_bottom = id(MjtObjBase::mjOBJ_GEOM, "pad_bottom")? as i32;
+        // a pad is one geom `pad_top` or several `pad_top_k` (the patch model)
+        let geoms = |prefix: &str| -> Vec<i32> {
+            std::iter::once(prefix.to_string())
+                .chain((0..16).map(|k| format!("{prefix}_{k}")))
+                .filter_map(|n| model.name_to_id(MjtObjBase::mjOBJ_GEOM, &n))
+                .map(|i| i as i32)
+                .collect()
+        };
+        let (pad_top, pad_bottom) = (geoms("pad_top"), geoms("pad_bottom"));
+        if pad_top.is_empty() || pad_bottom.is_empty() {
+            return Err(mj_err("model", "no pad geoms"));
+        }
         let plate_qpos = model.jnt_qposadr()[jx] as usize;
         let plate_dof = model.jnt_dofadr()[jx] as usize;
         let press_qpos = model.jnt_qposadr()[jp] as usize;
@@ -162,9 +172,10 @@ impl Testbed {
         let (mut top, mut bottom) = (0.0, 0.0);
         for (i, c) in self.data.contact().iter().enumerate() {
             let f = self.data.contact_force(i)[0];
-            if c.geom1 == self.pad_top || c.geom2 == self.pad_top {
+            let is = |ids: &[i32]| ids.contains(&c.geom1) || ids.contains(&c.geom2);
+            if is(&self.pad_top) {
                 top += f;
-            } else if c.geom1 == self.pad_bottom || c.geom2 == self.pad_bottom {
+            } else if is(&self.pad_bottom) {
                 bottom += f;
             }
         }
