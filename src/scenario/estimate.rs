@@ -44,7 +44,7 @@ pub fn estimate_mu(
 ) -> Result<MuEstimate> {
     check::positive("mu_prev", mu_prev)?;
     let opts = IntegratorOptions {
-        step: 2e-4,
+        step: 5e-4,
         sample_interval: 1.0,
     };
     let mut evaluations = 0usize;
@@ -89,8 +89,8 @@ pub fn estimate_mu(
             evaluations,
         });
     }
-    let grid: Vec<f64> = (0..13)
-        .map(|k| mu_prev * 0.5 * 6f64.powf(k as f64 / 12.0))
+    let grid: Vec<f64> = (0..9)
+        .map(|k| mu_prev * 0.5 * 6f64.powf(k as f64 / 8.0))
         .collect();
     let costs: Vec<f64> = grid
         .iter()
@@ -116,7 +116,7 @@ pub fn estimate_mu(
     let mut fd = final_at(d)
         .map(|r| cost(misfit(&r, r_obs)))
         .unwrap_or(f64::INFINITY);
-    for _ in 0..18 {
+    for _ in 0..14 {
         if fc < fd {
             b = d;
             d = c;
