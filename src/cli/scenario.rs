@@ -45,29 +45,54 @@ fn fresh(path: PathBuf) -> PathBuf {
         .unwrap_or(path)
 }
 
-/// Runs a scenario; the exit code follows the verdict (0 within tolerance, 1 otherwise).
-/// `rerun_explicit` tells whether the user chose a Rerun sink (--save/--spawn/--connect/--stdout).
-pub(super) fn run_scenario(
-    args: &ScenarioArgs,
-    rerun_explicit: bool,
-) -> Result<(Report, bool), CliError> {
-    let text = std::fs::read_to_string(&args.file)
-        .map_err(|e| CliError::Input(format!("invalid scenario = {}: {e}", args.file.display())))?;
-    let name = args
-        .file
+/// Reads and validates a scenario file; refuses an existing `report` unless `force`.
+fn load(
+    file: &std::path::Path,
+    report: Option<&std::path::Path>,
+    force: bool,
+) -> Result<Scenario, CliError> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| CliError::Input(format!("invalid scenario = {}: {e}", file.display())))?;
+    let name = file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     let scenario = Scenario::from_toml(&text, &name)?;
-    if let Some(path) = &args.report
+    if let Some(path) = report
         && path.exists()
-        && !args.force
+        && !force
     {
         return Err(CliError::Input(format!(
             "invalid report = {}: the file exists; pass --force to overwrite it",
             path.display()
         )));
     }
+    Ok(scenario)
+}
+
+/// Serializes `report` and writes it to `path` if given.
+fn save_json<T: serde::Serialize>(
+    report: &T,
+    path: Option<&std::path::Path>,
+) -> Result<serde_json::Value, CliError> {
+    let json = serde_json::to_value(report).map_err(|e| CliError::Failed(e.to_string()))?;
+    if let Some(path) = path {
+        std::fs::write(
+            path,
+            serde_json::to_string_pretty(&json).unwrap_or_default(),
+        )
+        .map_err(|e| CliError::Failed(format!("writing {}: {e}", path.display())))?;
+    }
+    Ok(json)
+}
+
+/// Runs a scenario; the exit code follows the verdict (0 within tolerance, 1 otherwise).
+/// `rerun_explicit` tells whether the user chose a Rerun sink (--save/--spawn/--connect/--stdout).
+pub(super) fn run_scenario(
+    args: &ScenarioArgs,
+    rerun_explicit: bool,
+) -> Result<(Report, bool), CliError> {
+    let scenario = load(&args.file, args.report.as_deref(), args.force)?;
     let recording = if rerun_explicit {
         let (rec, guard) = args
             .rerun
@@ -101,14 +126,7 @@ pub(super) fn run_scenario(
     if let Some(p) = &recorded {
         eprintln!("recording: {}", p.display());
     }
-    let json = serde_json::to_value(&report).map_err(|e| CliError::Failed(e.to_string()))?;
-    if let Some(path) = &args.report {
-        std::fs::write(
-            path,
-            serde_json::to_string_pretty(&json).unwrap_or_default(),
-        )
-        .map_err(|e| CliError::Failed(format!("writing {}: {e}", path.display())))?;
-    }
+    let json = save_json(&report, args.report.as_deref())?;
     let text = table(&scenario, &report);
     let ok = report.success;
     Ok((
@@ -168,32 +186,9 @@ pub struct BatchArgs {
 
 /// Runs a repeatability batch; exit 0 when every trial ended within tolerance.
 pub(super) fn run_batch_cli(args: &BatchArgs) -> Result<(Report, bool), CliError> {
-    let text = std::fs::read_to_string(&args.file)
-        .map_err(|e| CliError::Input(format!("invalid scenario = {}: {e}", args.file.display())))?;
-    let name = args
-        .file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let scenario = Scenario::from_toml(&text, &name)?;
-    if let Some(path) = &args.report
-        && path.exists()
-        && !args.force
-    {
-        return Err(CliError::Input(format!(
-            "invalid report = {}: the file exists; pass --force to overwrite it",
-            path.display()
-        )));
-    }
+    let scenario = load(&args.file, args.report.as_deref(), args.force)?;
     let report = crate::scenario::run_batch(&scenario)?;
-    let json = serde_json::to_value(&report).map_err(|e| CliError::Failed(e.to_string()))?;
-    if let Some(path) = &args.report {
-        std::fs::write(
-            path,
-            serde_json::to_string_pretty(&json).unwrap_or_default(),
-        )
-        .map_err(|e| CliError::Failed(format!("writing {}: {e}", path.display())))?;
-    }
+    let json = save_json(&report, args.report.as_deref())?;
     let mut t = format!(
         "batch {}: {} trials, success rate {:.0} %\n",
         scenario.name,

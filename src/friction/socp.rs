@@ -1,158 +1,176 @@
-//! The friction-utilization SOCP, solved by clarabel.
+//! The conic programs of the friction model, solved by clarabel.
 //!
-//! Variables `x = [s, f₁, …, f_n]` (1 + 3n). Minimise `s` subject to
-//! `Σ Gᵢ fᵢ = w` (zero cone, 3 rows) and `(s, Lᵢ fᵢ) ∈ SOC(4)` for each contact, where
-//! `Lᵢ = Lᵀ` of the Cholesky factor, so `‖Lᵢfᵢ‖² = fᵢᵀAᵢfᵢ`.
+//! * Friction utilization: variables `x = [s, f₁, …, f_n]` (1 + 3n). Minimise `s` subject to
+//!   `Σ Gᵢ fᵢ = w` (zero cone, 3 rows) and `(s, Lᵢ fᵢ) ∈ SOC(4)` for each contact, where
+//!   `Lᵢ = Lᵀ` of the Cholesky factor, so `‖Lᵢfᵢ‖² = fᵢᵀAᵢfᵢ`.
+//! * Slip onset: the point of the GLS nearest to `w` in the `M⁻¹` metric,
+//!   `min τ : (τ, Cᵀ(w − Σ Gᵢfᵢ)) ∈ SOC(4), (1, Lᵢfᵢ) ∈ SOC(4)` with `M⁻¹ = CCᵀ`.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::grasp::{GraspLimitSurface, Utilization, UtilizationMethod};
-use super::wrench::wrench_map;
+use super::wrench::{transform_wrench_to_body, wrench_map};
 use crate::error::{Error, Result};
+
+/// Sparse matrix entries collected row by row.
+#[derive(Default)]
+pub(crate) struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Triplets {
+    /// One entry (zeros are skipped).
+    pub(crate) fn push(&mut self, r: usize, c: usize, v: f64) {
+        if v != 0.0 {
+            self.rows.push(r);
+            self.cols.push(c);
+            self.vals.push(v);
+        }
+    }
+
+    /// `scale · block` with its top-left corner at (r0, c0).
+    fn block(&mut self, r0: usize, c0: usize, block: &Matrix3<f64>, scale: f64) {
+        for r in 0..3 {
+            for k in 0..3 {
+                self.push(r0 + r, c0 + k, scale * block[(r, k)]);
+            }
+        }
+    }
+
+    /// The `m × n` matrix.
+    pub(crate) fn matrix(self, m: usize, n: usize) -> CscMatrix<f64> {
+        CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
+    }
+}
+
+/// Solves `min ½xᵀPx + qᵀx` s.t. `b − Ax ∈ cones` with clarabel's defaults; `accept_almost`
+/// also takes its reduced-accuracy status. The error names `solver` and the status.
+pub(crate) fn solve_conic(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    solver: &'static str,
+    accept_almost: bool,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let fail = |status: String| Error::SolverFailed { solver, status };
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    let mut s =
+        DefaultSolver::new(p, q, a, b, cones, settings).map_err(|e| fail(format!("setup: {e}")))?;
+    s.solve();
+    let sol = &s.solution;
+    let ok = sol.status == SolverStatus::Solved
+        || (accept_almost && sol.status == SolverStatus::AlmostSolved);
+    if !ok {
+        return Err(fail(format!("{:?}", sol.status)));
+    }
+    Ok((sol.x.clone(), sol.z.clone()))
+}
+
+/// Rows `(t, Lᵢ fᵢ) ∈ SOC(4)` per contact from `row0`, where column 0 holds t (`with_t`) or the
+/// cone's first entry is the constant `b[row] = 1` (radius 1).
+fn contact_cones(
+    gls: &GraspLimitSurface,
+    a: &mut Triplets,
+    b: &mut [f64],
+    row0: usize,
+    with_t: bool,
+) {
+    for (i, c) in gls.contacts().iter().enumerate() {
+        let row = row0 + 4 * i;
+        if with_t {
+            a.push(row, 0, -1.0);
+        } else {
+            b[row] = 1.0;
+        }
+        a.block(row + 1, 1 + 3 * i, c.ls.l_t(), -1.0);
+    }
+}
+
+fn unpack_forces(gls: &GraspLimitSurface, x: &[f64]) -> Vec<Vector3<f64>> {
+    (0..gls.contacts().len())
+        .map(|i| Vector3::new(x[1 + 3 * i], x[2 + 3 * i], x[3 + 3 * i]))
+        .collect()
+}
 
 pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Result<Utilization> {
     let n = gls.contacts().len();
     let nx = 1 + 3 * n;
-    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut a = Triplets::default();
     let mut b = vec![0.0; 3 + 4 * n];
     b[..3].copy_from_slice(w.as_slice());
     for (i, c) in gls.contacts().iter().enumerate() {
-        let g = wrench_map(&c.r_f);
-        let col0 = 1 + 3 * i;
-        for r in 0..3 {
-            for k in 0..3 {
-                if g[(r, k)] != 0.0 {
-                    rows.push(r);
-                    cols.push(col0 + k);
-                    vals.push(g[(r, k)]);
-                }
-            }
-        }
-        // slack = b − A x = (s, Lᵢ fᵢ) ∈ SOC(4)
-        let row0 = 3 + 4 * i;
-        rows.push(row0);
-        cols.push(0);
-        vals.push(-1.0);
-        let l = c.ls.l_t();
-        for r in 0..3 {
-            for k in 0..3 {
-                if l[(r, k)] != 0.0 {
-                    rows.push(row0 + 1 + r);
-                    cols.push(col0 + k);
-                    vals.push(-l[(r, k)]);
-                }
-            }
-        }
+        a.block(0, 1 + 3 * i, &wrench_map(&c.r_f), 1.0);
     }
-    let a = CscMatrix::new_from_triplets(3 + 4 * n, nx, rows, cols, vals);
-    let p = CscMatrix::zeros((nx, nx));
+    contact_cones(gls, &mut a, &mut b, 3, true);
     let mut q = vec![0.0; nx];
     q[0] = 1.0;
     let mut cones = vec![SupportedConeT::ZeroConeT(3)];
     cones.extend(std::iter::repeat_n(SupportedConeT::SecondOrderConeT(4), n));
-    let settings = DefaultSettings {
-        verbose: false,
-        ..DefaultSettings::default()
-    };
-    let fail = |status: String| Error::SolverFailed {
-        solver: "clarabel (friction-utilization SOCP)",
-        status,
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| fail(format!("setup: {e}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if sol.status != SolverStatus::Solved {
-        return Err(fail(format!("{:?}", sol.status)));
-    }
-    let forces = (0..n)
-        .map(|i| Vector3::new(sol.x[1 + 3 * i], sol.x[2 + 3 * i], sol.x[3 + 3 * i]))
-        .collect();
+    let (x, _) = solve_conic(
+        &CscMatrix::zeros((nx, nx)),
+        &q,
+        &a.matrix(3 + 4 * n, nx),
+        &b,
+        &cones,
+        "clarabel (friction-utilization SOCP)",
+        false,
+    )?;
     Ok(Utilization {
-        s: sol.x[0],
-        forces,
+        s: x[0],
+        forces: unpack_forces(gls, &x),
         method: UtilizationMethod::Socp,
     })
 }
 
-/// The point of the GLS nearest to `w` in the `M⁻¹` metric (the maximum-dissipation slip
-/// onset), as the SOCP `min τ : (τ, Cᵀ(w − Σ Gᵢfᵢ)) ∈ SOC, (1, Lᵢfᵢ) ∈ SOC` with `M⁻¹ = CCᵀ`.
+/// The GLS point nearest to `w` in the `M⁻¹` metric (the maximum-dissipation slip onset).
 pub(super) fn project_socp(
     gls: &GraspLimitSurface,
-    m_inv: &nalgebra::Matrix3<f64>,
+    m_inv: &Matrix3<f64>,
     w: &Vector3<f64>,
 ) -> Result<Vector3<f64>> {
-    let fail = |status: String| Error::SolverFailed {
-        solver: "clarabel (slip-onset projection SOCP)",
-        status,
-    };
     let c_t = m_inv
         .cholesky()
-        .ok_or_else(|| fail("mass matrix not positive definite".into()))?
+        .ok_or_else(|| Error::SolverFailed {
+            solver: "clarabel (slip-onset projection SOCP)",
+            status: "mass matrix not positive definite".into(),
+        })?
         .l()
         .transpose();
     let n = gls.contacts().len();
     let nx = 1 + 3 * n;
-    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut a = Triplets::default();
     let mut b = vec![0.0; 4 + 4 * n];
-    rows.push(0);
-    cols.push(0);
-    vals.push(-1.0);
-    let cw = c_t * w;
-    b[1..4].copy_from_slice(cw.as_slice());
+    a.push(0, 0, -1.0);
+    b[1..4].copy_from_slice((c_t * w).as_slice());
     for (i, c) in gls.contacts().iter().enumerate() {
-        let cg = c_t * wrench_map(&c.r_f);
-        let col0 = 1 + 3 * i;
-        for r in 0..3 {
-            for k in 0..3 {
-                if cg[(r, k)] != 0.0 {
-                    rows.push(1 + r);
-                    cols.push(col0 + k);
-                    vals.push(cg[(r, k)]);
-                }
-            }
-        }
-        let row0 = 4 + 4 * i;
-        b[row0] = 1.0;
-        let l = c.ls.l_t();
-        for r in 0..3 {
-            for k in 0..3 {
-                if l[(r, k)] != 0.0 {
-                    rows.push(row0 + 1 + r);
-                    cols.push(col0 + k);
-                    vals.push(-l[(r, k)]);
-                }
-            }
-        }
+        a.block(1, 1 + 3 * i, &(c_t * wrench_map(&c.r_f)), 1.0);
     }
-    let a = CscMatrix::new_from_triplets(4 + 4 * n, nx, rows, cols, vals);
-    let p = CscMatrix::zeros((nx, nx));
+    contact_cones(gls, &mut a, &mut b, 4, false);
     let mut q = vec![0.0; nx];
     q[0] = 1.0;
     let cones: Vec<_> = std::iter::repeat_n(SupportedConeT::SecondOrderConeT(4), n + 1).collect();
-    let settings = DefaultSettings {
-        verbose: false,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| fail(format!("setup: {e}")))?;
-    solver.solve();
-    let sol = &solver.solution;
     // reduced accuracy is acceptable here: the caller polishes the answer by Newton
-    if !matches!(
-        sol.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return Err(fail(format!("{:?}", sol.status)));
-    }
+    let (x, _) = solve_conic(
+        &CscMatrix::zeros((nx, nx)),
+        &q,
+        &a.matrix(4 + 4 * n, nx),
+        &b,
+        &cones,
+        "clarabel (slip-onset projection SOCP)",
+        true,
+    )?;
     Ok(gls
         .contacts()
         .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let f = Vector3::new(sol.x[1 + 3 * i], sol.x[2 + 3 * i], sol.x[3 + 3 * i]);
-            super::wrench::transform_wrench_to_body(&c.r_f, &f)
-        })
+        .zip(unpack_forces(gls, &x))
+        .map(|(c, f)| transform_wrench_to_body(&c.r_f, &f))
         .sum())
 }

@@ -8,7 +8,7 @@
 //! elastic slack `t` keeps an infeasible linearisation solvable, so a problem without a
 //! feasible point ends with its least violation and the constraint that binds, not a stall.
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
@@ -429,27 +429,19 @@ fn solve_qp(
     }
     let a_mat = CscMatrix::new_from_triplets(2 * ma + 2 * n, nv, ai, aj, av);
     let cones = [SupportedConeT::NonnegativeConeT(2 * ma + 2 * n)];
-    let settings = DefaultSettings {
-        verbose: false,
-        ..DefaultSettings::default()
-    };
-    let fail = |status: String| Error::SolverFailed {
-        solver: "clarabel (SQP subproblem)",
-        status,
-    };
-    let mut solver = DefaultSolver::new(&p_mat, &q, &a_mat, &rhs, &cones, settings)
-        .map_err(|e| fail(format!("setup: {e}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if !matches!(
-        sol.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return Err(fail(format!("{:?}", sol.status)));
-    }
+    // AlmostSolved is fine for a subproblem: the merit test judges the step
+    let (x, z) = crate::friction::solve_conic(
+        &p_mat,
+        &q,
+        &a_mat,
+        &rhs,
+        &cones,
+        "clarabel (SQP subproblem)",
+        true,
+    )?;
     Ok(QpSolution {
-        step: DVector::from_iterator(n, sol.x[..n].iter().copied()),
-        multipliers: sol.z[..ma].to_vec(),
-        slack: sol.x[n..].iter().map(|t| t.max(0.0)).sum(),
+        step: DVector::from_iterator(n, x[..n].iter().copied()),
+        multipliers: z[..ma].to_vec(),
+        slack: x[n..].iter().map(|t| t.max(0.0)).sum(),
     })
 }

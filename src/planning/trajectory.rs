@@ -100,6 +100,32 @@ pub struct TrajectoryPoint {
     pub r_b: Vector3<f64>,
 }
 
+impl TrajectoryPoint {
+    /// The point whose object moves as `(q, q̇, q̈)` with the body-frame grasp `rel`: the hand is
+    /// `q_f = q_o + T(θ) rᴮ` and its derivatives (eq. 18-20).
+    fn new(
+        t: f64,
+        phase: Phase,
+        (q, qd, qdd): (Vector3<f64>, Vector3<f64>, Vector3<f64>),
+        rel: &RelativeMotion,
+    ) -> Self {
+        let w = rel.to_world(q.z, qd.z, qdd.z);
+        Self {
+            t,
+            phase,
+            q_o: q,
+            qd_o: qd,
+            qdd_o: qdd,
+            hand: HandState {
+                q: q + w.r,
+                qd: qd + w.rd,
+                qdd: qdd + w.rdd,
+            },
+            r_b: rel.r,
+        }
+    }
+}
+
 /// The planned motion for one set of design variables.
 #[derive(Debug, Clone)]
 pub struct Trajectory<'a> {
@@ -187,20 +213,7 @@ impl<'a> Trajectory<'a> {
                 },
             ),
         };
-        let w = rel.to_world(q.z, qd.z, qdd.z);
-        TrajectoryPoint {
-            t,
-            phase,
-            q_o: q,
-            qd_o: qd,
-            qdd_o: qdd,
-            hand: HandState {
-                q: q + w.r,
-                qd: qd + w.rd,
-                qdd: qdd + w.rdd,
-            },
-            r_b: rel.r,
-        }
+        TrajectoryPoint::new(t, phase, (q, qd, qdd), &rel)
     }
 
     /// The point at slide grid node k (exact, no interpolation).
@@ -209,20 +222,12 @@ impl<'a> Trajectory<'a> {
         let s = k as f64 / n as f64;
         let (q, qd, qdd) = (self.slide.q[k], self.slide.qd[k], self.slide.qdd[k]);
         let rel = self.relative.relative(s, self.vars.t2);
-        let w = rel.to_world(q.z, qd.z, qdd.z);
-        TrajectoryPoint {
-            t: self.vars.t1 + s * self.vars.t2,
-            phase: Phase::Slide,
-            q_o: q,
-            qd_o: qd,
-            qdd_o: qdd,
-            hand: HandState {
-                q: q + w.r,
-                qd: qd + w.rd,
-                qdd: qdd + w.rdd,
-            },
-            r_b: rel.r,
-        }
+        TrajectoryPoint::new(
+            self.vars.t1 + s * self.vars.t2,
+            Phase::Slide,
+            (q, qd, qdd),
+            &rel,
+        )
     }
 
     /// Phase containing `t` (the later phase at a boundary).
