@@ -23,10 +23,11 @@ fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
 
 const REPOS: ([f64; 3], [f64; 3]) = ([-0.011, -0.022, 164.0], [0.0, 0.0, 180.0]);
 const TRANSLATION: ([f64; 3], [f64; 3]) = ([0.0, 0.0, 180.0], [0.015, 0.0, 180.0]);
+const MIXED: ([f64; 3], [f64; 3]) = ([0.01, 0.005, 170.0], [-0.005, 0.01, 185.0]);
 
 #[test]
 fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
-    for (init, goal) in [REPOS, TRANSLATION] {
+    for (init, goal) in [REPOS, TRANSLATION, MIXED] {
         let req = request(init, goal, 0.16);
         let p = plan(&req).unwrap();
         let cfg = &req.arm;
