@@ -126,7 +126,9 @@ pub mod check {
     /// Every component finite.
     pub fn finite_all(field: &str, values: &[f64]) -> Result<()> {
         for (i, &v) in values.iter().enumerate() {
-            finite(&format!("{field}[{i}]"), v)?;
+            if !v.is_finite() {
+                finite(&format!("{field}[{i}]"), v)?;
+            }
         }
         Ok(())
     }

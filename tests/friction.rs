@@ -111,6 +111,49 @@ fn socp_and_dual_newton_agree_and_are_feasible() {
 }
 
 #[test]
+fn utilization_gradients_match_finite_differences_and_each_other() {
+    let mut rng = Rng::new(11);
+    for (name, gls) in grasps() {
+        for _ in 0..30 {
+            let w = rng.vec3(WRENCH_SCALE);
+            let newton = gls
+                .utilization_with(&w, UtilizationMethod::DualNewton)
+                .unwrap();
+            let socp = gls.utilization_with(&w, UtilizationMethod::Socp).unwrap();
+            // Euler's relation for a gauge: ∇s·w = s. Newton's gradient is checked to 1e-5 by
+            // central differences; clarabel's duals carry its interior-point tolerances.
+            assert!((newton.gradient.dot(&w) - newton.s).abs() <= 1e-9 * newton.s);
+            for i in 0..3 {
+                let h = 1e-6 * WRENCH_SCALE[i];
+                let mut e = Vector3::zeros();
+                e[i] = h;
+                let s = |w: Vector3<f64>| {
+                    gls.utilization_with(&w, UtilizationMethod::DualNewton)
+                        .unwrap()
+                        .s
+                };
+                let fd = (s(w + e) - s(w - e)) / (2.0 * h);
+                let tol = 1e-5 * newton.gradient.norm();
+                assert!(
+                    (newton.gradient[i] - fd).abs() <= tol,
+                    "{name}: ds/dw{i} {} vs central difference {fd}",
+                    newton.gradient[i]
+                );
+                // compared by the change in s each predicts for a wrench change of typical size
+                assert!(
+                    (socp.gradient[i] - newton.gradient[i]).abs() * WRENCH_SCALE[i]
+                        <= 1e-3 * newton.s,
+                    "{name}: SOCP dual {} vs Newton {} (s = {})",
+                    socp.gradient[i],
+                    newton.gradient[i],
+                    newton.s
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn sliding_wrenches_have_utilization_one_and_bound_the_dual() {
     let mut rng = Rng::new(11);
     for (name, gls) in grasps() {

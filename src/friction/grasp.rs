@@ -32,6 +32,10 @@ pub struct Utilization {
     pub s: f64,
     /// A set of contact wrenches (each in its 𝓕ᵢ⁺) with `Σ Gᵢ fᵢ = w` and `fᵢᵀAᵢfᵢ ≤ s²`.
     pub forces: Vec<Vector3<f64>>,
+    /// `∂s/∂w` (frame 𝓑⁺): by the envelope theorem on `s(w) = max_y wᵀy / h(y)` it is
+    /// `s·y*` with the dual optimum scaled to `wᵀy* = 1`, so `∇s·w = s` (s is a gauge).
+    /// Zero at `w = 0`, where it is a subgradient.
+    pub gradient: Vector3<f64>,
     /// Which solver produced it.
     pub method: UtilizationMethod,
 }
@@ -62,7 +66,11 @@ impl GraspLimitSurface {
                 limit: "at least one contact".into(),
             });
         }
-        for (i, c) in contacts.iter().enumerate() {
+        if let Some((i, c)) = contacts
+            .iter()
+            .enumerate()
+            .find(|(_, c)| !c.r_f.iter().all(|v| v.is_finite()))
+        {
             crate::error::check::finite_all(&format!("contacts[{i}].r_f"), c.r_f.as_slice())?;
         }
         let g: Vec<_> = contacts.iter().map(|c| wrench_map(&c.r_f)).collect();
@@ -123,6 +131,7 @@ impl GraspLimitSurface {
             return Ok(Utilization {
                 s: 0.0,
                 forces: vec![Vector3::zeros(); self.contacts.len()],
+                gradient: Vector3::zeros(),
                 method,
             });
         }
@@ -236,6 +245,7 @@ impl GraspLimitSurface {
         Ok(Utilization {
             s,
             forces,
+            gradient: y * (s / w_norm),
             method: UtilizationMethod::DualNewton,
         })
     }

@@ -114,7 +114,7 @@ pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Res
     q[0] = 1.0;
     let mut cones = vec![SupportedConeT::ZeroConeT(3)];
     cones.extend(std::iter::repeat_n(SupportedConeT::SecondOrderConeT(4), n));
-    let (x, _) = solve_conic(
+    let (x, z) = solve_conic(
         &CscMatrix::zeros((nx, nx)),
         &q,
         &a.matrix(3 + 4 * n, nx),
@@ -126,6 +126,8 @@ pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Res
     Ok(Utilization {
         s: x[0],
         forces: unpack_forces(gls, &x),
+        // the optimal value's sensitivity to b = w is −z on the equality rows
+        gradient: -Vector3::new(z[0], z[1], z[2]),
         method: UtilizationMethod::Socp,
     })
 }

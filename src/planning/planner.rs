@@ -217,19 +217,20 @@ impl HandTrajectory for WithHold<'_> {
 
 /// Constraint samples grouped by (phase, kind), each group aggregated into one smooth
 /// constraint by the Kreisselmeier–Steinhauser function
-/// `KS(v) = max v + ln Σ exp(ρ(vₖ − max v)) / ρ ≥ max v` (conservative by at most ln N / ρ).
+/// `KS(v) = max v + ln Σ exp(ρ(vₖ − max v)) / ρ ≥ max v` (conservative by at most ln N / ρ),
+/// accumulated in one pass (running max and rescaled sum, no sample storage).
 struct Collector {
     rho: f64,
-    groups: Vec<Group>,
+    groups: [Group; 3 * SLOTS],
     labels: bool,
     phase: usize,
     slot: usize,
 }
 
-#[derive(Default)]
 struct Group {
-    values: Vec<f64>,
     worst: f64,
+    /// `Σ exp(ρ(vₖ − worst))`.
+    sum: f64,
     label: String,
 }
 
@@ -239,12 +240,11 @@ impl Collector {
     fn new(rho: f64, labels: bool) -> Self {
         Self {
             rho,
-            groups: (0..3 * SLOTS)
-                .map(|_| Group {
-                    worst: f64::NEG_INFINITY,
-                    ..Group::default()
-                })
-                .collect(),
+            groups: std::array::from_fn(|_| Group {
+                worst: f64::NEG_INFINITY,
+                sum: 0.0,
+                label: String::new(),
+            }),
             labels,
             phase: 0,
             slot: 0,
@@ -259,25 +259,23 @@ impl Collector {
     fn push(&mut self, v: f64, label: impl FnOnce() -> String) {
         let g = &mut self.groups[self.phase * SLOTS + self.slot];
         self.slot += 1;
-        g.values.push(v);
         if v > g.worst {
+            g.sum = g.sum * (self.rho * (g.worst - v)).exp() + 1.0;
             g.worst = v;
             if self.labels {
                 g.label = label();
             }
+        } else if self.rho * (v - g.worst) > -40.0 {
+            // below that a term adds less than e⁻⁴⁰ to a sum ≥ 1
+            g.sum += (self.rho * (v - g.worst)).exp();
         }
     }
 
     fn finish(self) -> (Vec<f64>, Vec<String>) {
         let mut values = Vec::new();
         let mut labels = Vec::new();
-        for g in self.groups.into_iter().filter(|g| !g.values.is_empty()) {
-            let sum: f64 = g
-                .values
-                .iter()
-                .map(|v| (self.rho * (v - g.worst)).exp())
-                .sum();
-            values.push(g.worst + sum.ln() / self.rho);
+        for g in self.groups.into_iter().filter(|g| g.sum > 0.0) {
+            values.push(g.worst + g.sum.ln() / self.rho);
             labels.push(g.label);
         }
         (values, labels)
@@ -296,21 +294,74 @@ struct Problem<'a> {
 
 const JOINT: [&str; 3] = ["q1 (WAM joint 1)", "q2 (WAM joint 4)", "q3 (WAM joint 6)"];
 
+/// The friction utilization `s(w)` of one constraint sample, linearized:
+/// `s(w′) ≈ s + ∇s·(w′ − w)` (exact to first order, [`crate::friction::Utilization`]).
+struct LinearUtilization {
+    w_body: Vector3<f64>,
+    s: f64,
+    gradient: Vector3<f64>,
+}
+
+/// How an evaluation gets the friction utilization of its sticking samples.
+enum Friction<'a> {
+    /// Solve each (dual Newton, SOCP fallback).
+    Solve,
+    /// Solve each and keep its linearization.
+    Record(&'a mut Vec<LinearUtilization>),
+    /// Use the recorded linearizations, sample by sample (for difference quotients).
+    Linearized(&'a [LinearUtilization], usize),
+}
+
+impl Friction<'_> {
+    fn utilization(&mut self, gls: &GraspLimitSurface, w_body: &Vector3<f64>) -> Result<f64> {
+        match self {
+            Friction::Solve => Ok(gls.utilization(w_body)?.s),
+            Friction::Record(out) => {
+                let u = gls.utilization(w_body)?;
+                out.push(LinearUtilization {
+                    w_body: *w_body,
+                    s: u.s,
+                    gradient: u.gradient,
+                });
+                Ok(u.s)
+            }
+            Friction::Linearized(lin, k) => {
+                let l = &lin[*k];
+                *k += 1;
+                Ok(l.s + l.gradient.dot(&(w_body - l.w_body)))
+            }
+        }
+    }
+}
+
 impl Problem<'_> {
-    /// Friction utilization of the sticking wrench, in the body frame.
+    /// The wrench sticking needs, `M q̈_o − g` (eq. 13), in the body frame.
+    fn sticking_wrench_body(&self, q_o: &Vector3<f64>, qdd_o: &Vector3<f64>) -> Vector3<f64> {
+        let w = self.m * qdd_o - self.g;
+        let (s, c) = q_o.z.sin_cos();
+        Vector3::new(c * w.x + s * w.y, -s * w.x + c * w.y, w.z)
+    }
+
+    /// Friction utilization of the sticking wrench.
     fn utilization(
         &self,
         gls: &GraspLimitSurface,
         q_o: &Vector3<f64>,
         qdd_o: &Vector3<f64>,
     ) -> Result<f64> {
-        let w = self.m * qdd_o - self.g;
-        let (s, c) = q_o.z.sin_cos();
-        let w_body = Vector3::new(c * w.x + s * w.y, -s * w.x + c * w.y, w.z);
-        Ok(gls.utilization(&w_body)?.s)
+        Ok(gls.utilization(&self.sticking_wrench_body(q_o, qdd_o))?.s)
     }
 
     fn evaluate_labelled(&self, x: &[f64], labels: bool) -> Result<(f64, Vec<f64>, Vec<String>)> {
+        self.evaluate_with(x, labels, &mut Friction::Solve)
+    }
+
+    fn evaluate_with(
+        &self,
+        x: &[f64],
+        labels: bool,
+        friction: &mut Friction<'_>,
+    ) -> Result<(f64, Vec<f64>, Vec<String>)> {
         let vars = DesignVars::from_slice(x);
         let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
         let o = &self.req.options;
@@ -409,7 +460,7 @@ impl Problem<'_> {
                 Phase::Slide => None,
             };
             if let Some(gls) = gls {
-                let s = self.utilization(gls, &p.q_o, &p.qdd_o)?;
+                let s = friction.utilization(gls, &self.sticking_wrench_body(&p.q_o, &p.qdd_o))?;
                 col.push(s / (1.0 - o.margin) - 1.0, || {
                     format!(
                         "friction utilization at t = {t:.3} s ({ph}) <= 1 - margin = {}",
@@ -433,6 +484,17 @@ impl Nlp for Problem<'_> {
     fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
         let (f, c, _) = self.evaluate_labelled(x, false)?;
         Ok((f, c))
+    }
+
+    /// The evaluation with every friction utilization linearized at `x`: the sticking tests
+    /// are then solved once per Jacobian instead of once per difference quotient.
+    fn surrogate<'s>(&'s self, x: &[f64]) -> Result<Box<sqp::EvalFn<'s>>> {
+        let mut lin = Vec::new();
+        self.evaluate_with(x, false, &mut Friction::Record(&mut lin))?;
+        Ok(Box::new(move |x: &[f64]| {
+            let (f, c, _) = self.evaluate_with(x, false, &mut Friction::Linearized(&lin, 0))?;
+            Ok((f, c))
+        }))
     }
 }
 
@@ -468,15 +530,17 @@ fn validate(req: &PlanRequest) -> Result<()> {
     Ok(())
 }
 
+/// Bounds and scales of the 15 variables (durations 0.03-3 s).
 fn bounds_and_scale() -> ([f64; 15], [f64; 15], [f64; 15]) {
     let pos = |lo: f64, hi: f64, th: f64| [lo, lo, -th, hi, hi, th];
     let p = pos(-2.0, 2.0, 20.0);
     let v = pos(-5.0, 5.0, 40.0);
+    let (t_lo, t_hi) = (0.03, 3.0);
     let lower = [
-        p[0], p[1], p[2], p[0], p[1], p[2], v[0], v[1], v[2], 0.03, 0.03, p[0], p[1], p[2], 0.03,
+        p[0], p[1], p[2], p[0], p[1], p[2], v[0], v[1], v[2], t_lo, t_lo, p[0], p[1], p[2], t_lo,
     ];
     let upper = [
-        p[3], p[4], p[5], p[3], p[4], p[5], v[3], v[4], v[5], 3.0, 3.0, p[3], p[4], p[5], 3.0,
+        p[3], p[4], p[5], p[3], p[4], p[5], v[3], v[4], v[5], t_hi, t_hi, p[3], p[4], p[5], t_hi,
     ];
     let scale = [
         0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 1.0, 1.0, 5.0, 0.2, 0.1, 0.1, 0.1, 1.0, 0.2,

@@ -1,22 +1,35 @@
 //! A small SQP for smooth inequality-constrained problems, with clarabel solving the QPs.
 //!
 //! Problem: `min f(x)` s.t. `c(x) ≤ 0`, `lb ≤ x ≤ ub`, in scaled variables `z = x / scale`.
-//! Each iteration linearises (forward-difference gradients and Jacobian), solves the elastic
-//! QP `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
+//! Each iteration linearises (forward differences of [`Nlp::surrogate`], which may replace
+//! inner solves by their linearization), solves the elastic QP
+//! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
-//! `f + ρ Σ max(0, cⱼ)`. B is a damped-BFGS approximation of the Lagrangian Hessian. The
+//! `f + ρ Σ max(0, cⱼ)`; a rejected step gets a second-order correction. B is a damped-BFGS approximation of the Lagrangian Hessian. The
 //! elastic slack `t` keeps an infeasible linearisation solvable, so a problem without a
 //! feasible point ends with its least violation and the constraint that binds, not a stall.
+use std::cell::Cell;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 
+/// An evaluation `x ↦ (f(x), c(x))` in physical units.
+pub type EvalFn<'a> = dyn Fn(&[f64]) -> Result<(f64, Vec<f64>)> + 'a;
+
 /// A problem for [`solve`].
 pub trait Nlp {
     /// Objective and constraint values `c(x)` (feasible where every `cⱼ ≤ 0`).
     fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)>;
+
+    /// An evaluation for points near `x` that equals [`Nlp::evaluate`] at `x` and agrees with
+    /// it to first order (e.g. inner solves replaced by their linearization at `x`); the
+    /// difference quotients of the derivatives use it. Default: `evaluate` itself.
+    fn surrogate<'s>(&'s self, _x: &[f64]) -> Result<Box<EvalFn<'s>>> {
+        Ok(Box::new(move |x: &[f64]| self.evaluate(x)))
+    }
 }
 
 /// Settings of the SQP.
@@ -87,9 +100,6 @@ pub struct SqpReport {
     pub status: SqpStatus,
 }
 
-/// An objective-and-constraints evaluation in scaled variables.
-type EvalFn<'a> = dyn FnMut(&DVector<f64>) -> Result<(f64, DVector<f64>)> + 'a;
-
 struct Point {
     z: DVector<f64>,
     f: f64,
@@ -102,6 +112,18 @@ fn violation(c: &DVector<f64>) -> f64 {
 
 fn l1_violation(c: &DVector<f64>) -> f64 {
     c.iter().map(|&v| v.max(0.0)).sum()
+}
+
+/// The trust region after a step of ∞-norm `step_norm` with actual/predicted merit decrease
+/// `ratio`: doubled (to 4 at most) for a good step at the boundary, halved for a poor one.
+fn next_radius(radius: f64, ratio: f64, step_norm: f64) -> f64 {
+    if ratio > 0.75 && step_norm > 0.9 * radius {
+        (2.0 * radius).min(4.0)
+    } else if ratio < 0.25 {
+        0.5 * step_norm.max(1e-12)
+    } else {
+        radius
+    }
 }
 
 /// Solves `nlp` from `x0` (physical units) with bounds and per-variable scales.
@@ -117,11 +139,11 @@ pub fn solve(
     let sc = DVector::from_column_slice(scale);
     let lb = DVector::from_column_slice(lower).component_div(&sc);
     let ub = DVector::from_column_slice(upper).component_div(&sc);
-    let mut evaluations = 0usize;
-    let mut eval = |z: &DVector<f64>| -> Result<(f64, DVector<f64>)> {
-        evaluations += 1;
-        let x: Vec<f64> = z.component_mul(&sc).iter().copied().collect();
-        let (f, c) = nlp.evaluate(&x)?;
+    let evaluations = Cell::new(0usize);
+    let to_x = |z: &DVector<f64>| -> Vec<f64> { z.component_mul(&sc).iter().copied().collect() };
+    let checked = |f: &EvalFn<'_>, z: &DVector<f64>| -> Result<(f64, DVector<f64>)> {
+        evaluations.set(evaluations.get() + 1);
+        let (f, c) = f(&to_x(z))?;
         if !f.is_finite() || c.iter().any(|v| !v.is_finite()) {
             return Err(Error::SolverFailed {
                 solver: "SQP",
@@ -130,6 +152,8 @@ pub fn solve(
         }
         Ok((f, DVector::from_vec(c)))
     };
+    let exact = |x: &[f64]| nlp.evaluate(x);
+    let eval = |z: &DVector<f64>| checked(&exact, z);
     let z0 = DVector::from_column_slice(x0).component_div(&sc);
     let z0 = z0.zip_zip_map(&lb, &ub, |z, l, u| z.clamp(l, u));
     let (f0, c0) = eval(&z0)?;
@@ -146,8 +170,11 @@ pub fn solve(
     let mut iterations = 0;
     let mut status = SqpStatus::MaxIterations;
     let mut history: Vec<f64> = Vec::new();
-    // gradient and Jacobian at the current point
-    let derivs = |p: &Point, eval: &mut EvalFn<'_>| -> Result<(DVector<f64>, DMatrix<f64>)> {
+    // gradient and Jacobian at the current point: forward differences of the problem's
+    // surrogate there (each difference quotient counts as an evaluation)
+    let derivs = |p: &Point| -> Result<(DVector<f64>, DMatrix<f64>)> {
+        let near = nlp.surrogate(&to_x(&p.z))?;
+        let at = |z: &DVector<f64>| checked(&*near, z);
         let mut g = DVector::zeros(n);
         let mut jac = DMatrix::zeros(m, n);
         for i in 0..n {
@@ -157,12 +184,12 @@ pub fn solve(
             }
             let mut zp = p.z.clone();
             zp[i] += h;
-            let (fp, cp) = match eval(&zp) {
+            let (fp, cp) = match at(&zp) {
                 Ok(v) => v,
                 Err(_) => {
                     h = -h;
                     zp[i] = p.z[i] + h;
-                    eval(&zp)?
+                    at(&zp)?
                 }
             };
             g[i] = (fp - p.f) / h;
@@ -170,7 +197,7 @@ pub fn solve(
         }
         Ok((g, jac))
     };
-    let (mut g, mut jac) = derivs(&cur, &mut eval)?;
+    let (mut g, mut jac) = derivs(&cur)?;
     while iterations < opts.max_iterations {
         iterations += 1;
         if iterations > opts.abandon_after && violation(&cur.c) > opts.abandon_violation {
@@ -252,12 +279,16 @@ pub fn solve(
             Ok((f_new, c_new)) => {
                 let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new));
                 let ratio = ared / pred.max(1e-300);
-                if ratio > 0.75 && step_norm > 0.9 * radius {
-                    radius = (2.0 * radius).min(4.0);
-                } else if ratio < 0.25 {
-                    radius = 0.5 * step_norm.max(1e-12);
+                if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
+                    eprintln!(
+                        "    ratio = {ratio:.3} pred = {pred:.3e} ared = {ared:.3e} df = {:.3e} dviol = {:.3e} model df = {:.3e}",
+                        f_new - cur.f,
+                        l1_violation(&c_new) - l1_violation(&cur.c),
+                        g.dot(&p)
+                    );
                 }
                 if ratio > 0.05 {
+                    radius = next_radius(radius, ratio, step_norm);
                     Some((
                         Point {
                             z: z_new,
@@ -268,28 +299,25 @@ pub fn solve(
                     ))
                 } else {
                     // Second-order correction (against the Maratos effect): re-solve the QP
-                    // with the linearisation shifted by the curvature seen along p.
+                    // in the shrunk region with the linearisation shifted by the curvature
+                    // seen along p.
+                    radius = next_radius(radius, ratio, step_norm);
                     let c_soc = &c_new - &jac * &p;
-                    let soc =
-                        solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
-                            .ok()
-                            .and_then(|qp2| {
-                                let z2 = &cur.z + &qp2.step;
-                                let (f2, c2) = eval(&z2).ok()?;
-                                let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
-                                (ared2 / pred.max(1e-300) > 0.05).then_some((
-                                    Point {
-                                        z: z2,
-                                        f: f2,
-                                        c: c2,
-                                    },
-                                    qp2.step,
-                                ))
-                            });
-                    if soc.is_none() {
-                        radius = radius.min(0.5 * step_norm.max(1e-12));
-                    }
-                    soc
+                    solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
+                        .ok()
+                        .and_then(|qp2| {
+                            let z2 = &cur.z + &qp2.step;
+                            let (f2, c2) = eval(&z2).ok()?;
+                            let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
+                            (ared2 / pred.max(1e-300) > 0.05).then_some((
+                                Point {
+                                    z: z2,
+                                    f: f2,
+                                    c: c2,
+                                },
+                                qp2.step,
+                            ))
+                        })
                 }
             }
             Err(_) => {
@@ -298,7 +326,7 @@ pub fn solve(
             }
         };
         if let Some((next, p)) = accepted {
-            let (g_new, jac_new) = derivs(&next, &mut eval)?;
+            let (g_new, jac_new) = derivs(&next)?;
             // damped BFGS on the Lagrangian gradient
             let grad_l_old = &g + jac.transpose() * &lam_new;
             let grad_l_new = &g_new + jac_new.transpose() * &lam_new;
@@ -349,7 +377,7 @@ pub fn solve(
         max_violation: violation(&cur.c),
         binding,
         iterations,
-        evaluations,
+        evaluations: evaluations.get(),
         status,
     })
 }
