@@ -149,7 +149,8 @@ pub struct Plan {
     pub request: PlanRequest,
     /// The design variables found.
     pub vars: DesignVars,
-    /// SQP status (always `Converged` for a returned plan).
+    /// SQP status: `converged` or `max-iterations` (a returned plan is always feasible and
+    /// passed its forward check).
     pub status: SqpStatus,
     /// SQP iterations (of the successful start).
     pub iterations: usize,
@@ -558,7 +559,9 @@ fn forward_check(
     let model = PinchGrasp::new(params)?;
     let hand = WithHold { traj, hold: 0.1 };
     let opts = IntegratorOptions {
-        step: 1e-4,
+        // RK4 between the knots and slip events: at 0.5 ms the final grasp moves by < 1e-8 m
+        // against a 0.1 ms step on the benchmark plans
+        step: 5e-4,
         sample_interval: 0.01,
     };
     let sim = simulate(&model, &hand, r_init, &opts)?;
