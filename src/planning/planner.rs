@@ -559,8 +559,8 @@ fn forward_check(
     let model = PinchGrasp::new(params)?;
     let hand = WithHold { traj, hold: 0.1 };
     let opts = IntegratorOptions {
-        // RK4 between the knots and slip events: at 0.5 ms the final grasp moves by < 1e-8 m
-        // against a 0.1 ms step on the benchmark plans
+        // RK4 between the knots and slip events; against a 0.1 ms step, on the §IX-A plan the
+        // final grasp moves by ~1e-9 m and the μ ± 5 % sensitivities by < 0.1 mm
         step: 5e-4,
         sample_interval: 0.01,
     };
