@@ -1,12 +1,12 @@
 //! §VII/§IX-A: the planner finds the paper's repositioning regrasp; the plan keeps Table I's
 //! limits on the dense 500 Hz trajectory and the friction margin in its sticking phases, passes
 //! an independent forward check, is deterministic, and unreachable goals are errors naming the
-//! binding constraint.
+//! binding constraint; the SQP's Maratos guard finds shorter plans that keep every check.
 use nalgebra::Vector3;
 use slidegrasp::Error;
 use slidegrasp::arm::ArmConfig;
 use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{Phase, PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{Phase, Plan, PlanRequest, PlannerOptions, plan};
 
 fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
     PlanRequest {
@@ -25,62 +25,86 @@ const REPOS: ([f64; 3], [f64; 3]) = ([-0.011, -0.022, 164.0], [0.0, 0.0, 180.0])
 const TRANSLATION: ([f64; 3], [f64; 3]) = ([0.0, 0.0, 180.0], [0.015, 0.0, 180.0]);
 const MIXED: ([f64; 3], [f64; 3]) = ([0.01, 0.005, 170.0], [-0.005, 0.01, 185.0]);
 
+/// Plans `req` and checks the plan: limits on the dense samples, margin, goal, forward check.
+fn checked_plan(req: &PlanRequest) -> Plan {
+    let p = plan(req).unwrap();
+    let cfg = &req.arm;
+    // dense 500 Hz samples cover the whole motion
+    let total = p.vars.t1 + p.vars.t2 + p.vars.t3;
+    assert!((p.samples.last().unwrap().t - total).abs() < 1e-12);
+    assert!(
+        p.samples
+            .windows(2)
+            .all(|w| w[1].t - w[0].t <= 1.0 / 500.0 + 1e-12)
+    );
+    for s in &p.samples {
+        for i in 0..3 {
+            assert!(
+                s.joints.q[i] >= cfg.q_min[i] - 1e-9 && s.joints.q[i] <= cfg.q_max[i] + 1e-9,
+                "q{} at {}",
+                i + 1,
+                s.t
+            );
+            assert!(
+                s.joints.qd[i].abs() <= cfg.qd_max[i] * (1.0 + 1e-6),
+                "qd{} = {} at {}",
+                i + 1,
+                s.joints.qd[i],
+                s.t
+            );
+            assert!(
+                s.joints.qdd[i].abs() <= cfg.qdd_max[i] * (1.0 + 1e-6),
+                "qdd{} = {} at {}",
+                i + 1,
+                s.joints.qdd[i],
+                s.t
+            );
+        }
+        if s.phase != Phase::Slide {
+            assert!(s.utilization.unwrap() <= 0.9 + 1e-6, "margin at {}", s.t);
+        }
+    }
+    assert!(p.max_joint_ratio[0] <= 1.0 + 1e-6 && p.max_joint_ratio[1] <= 1.0 + 1e-6);
+    // planned grasp ends at the goal, and the model driven by the hand agrees
+    let last = p.samples.last().unwrap();
+    assert!((last.r_b - req.r_goal).norm() < 1e-12);
+    assert!(
+        p.forward.error_mm < 0.1 && p.forward.error_deg < 0.1,
+        "{:?}",
+        p.forward
+    );
+    // the world at ±5 % μ misses by millimetres: report, and check its sign of effect
+    let minus = p.sensitivity.mu_minus.as_ref().unwrap();
+    let plus = p.sensitivity.mu_plus.as_ref().unwrap();
+    assert!(
+        minus.error_mm > 1.0 && plus.error_mm > 1.0,
+        "{minus:?} {plus:?}"
+    );
+    p
+}
+
 #[test]
 fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
     for (init, goal) in [REPOS, TRANSLATION, MIXED] {
+        checked_plan(&request(init, goal, 0.16));
+    }
+}
+
+#[test]
+fn the_maratos_guard_finds_shorter_plans_that_keep_every_check() {
+    // measured T_total: 0.488 -> 0.397 s, 0.529 -> 0.214 s, 1.270 -> 1.221 s
+    for (init, goal) in [REPOS, TRANSLATION, MIXED] {
         let req = request(init, goal, 0.16);
-        let p = plan(&req).unwrap();
-        let cfg = &req.arm;
-        // dense 500 Hz samples cover the whole motion
-        let total = p.vars.t1 + p.vars.t2 + p.vars.t3;
-        assert!((p.samples.last().unwrap().t - total).abs() < 1e-12);
+        let default = plan(&req).unwrap();
+        let mut guarded = req.clone();
+        guarded.options.sqp.maratos_guard = true;
+        let p = checked_plan(&guarded);
+        let total = |p: &Plan| p.vars.t1 + p.vars.t2 + p.vars.t3;
         assert!(
-            p.samples
-                .windows(2)
-                .all(|w| w[1].t - w[0].t <= 1.0 / 500.0 + 1e-12)
-        );
-        for s in &p.samples {
-            for i in 0..3 {
-                assert!(
-                    s.joints.q[i] >= cfg.q_min[i] - 1e-9 && s.joints.q[i] <= cfg.q_max[i] + 1e-9,
-                    "q{} at {}",
-                    i + 1,
-                    s.t
-                );
-                assert!(
-                    s.joints.qd[i].abs() <= cfg.qd_max[i] * (1.0 + 1e-6),
-                    "qd{} = {} at {}",
-                    i + 1,
-                    s.joints.qd[i],
-                    s.t
-                );
-                assert!(
-                    s.joints.qdd[i].abs() <= cfg.qdd_max[i] * (1.0 + 1e-6),
-                    "qdd{} = {} at {}",
-                    i + 1,
-                    s.joints.qdd[i],
-                    s.t
-                );
-            }
-            if s.phase != Phase::Slide {
-                assert!(s.utilization.unwrap() <= 0.9 + 1e-6, "margin at {}", s.t);
-            }
-        }
-        assert!(p.max_joint_ratio[0] <= 1.0 + 1e-6 && p.max_joint_ratio[1] <= 1.0 + 1e-6);
-        // planned grasp ends at the goal, and the model driven by the hand agrees
-        let last = p.samples.last().unwrap();
-        assert!((last.r_b - req.r_goal).norm() < 1e-12);
-        assert!(
-            p.forward.error_mm < 0.1 && p.forward.error_deg < 0.1,
-            "{:?}",
-            p.forward
-        );
-        // the world at ±5 % μ misses by millimetres: report, and check its sign of effect
-        let minus = p.sensitivity.mu_minus.as_ref().unwrap();
-        let plus = p.sensitivity.mu_plus.as_ref().unwrap();
-        assert!(
-            minus.error_mm > 1.0 && plus.error_mm > 1.0,
-            "{minus:?} {plus:?}"
+            total(&p) < total(&default),
+            "{} vs {}",
+            total(&p),
+            total(&default)
         );
     }
 }

@@ -5,7 +5,8 @@
 //! inner solves by their linearization), solves the elastic QP
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
-//! `f + ρ Σ max(0, cⱼ)`; a rejected step gets a second-order correction. B is a damped-BFGS approximation of the Lagrangian Hessian. The
+//! `f + ρ Σ max(0, cⱼ)`; a rejected step gets a second-order correction
+//! ([`SqpOptions::maratos_guard`] strengthens both against the Maratos effect). B is a damped-BFGS approximation of the Lagrangian Hessian. The
 //! elastic slack `t` keeps an infeasible linearisation solvable, so a problem without a
 //! feasible point ends with its least violation and the constraint that binds, not a stall.
 use std::cell::Cell;
@@ -52,6 +53,11 @@ pub struct SqpOptions {
     pub abandon_after: usize,
     /// See `abandon_after`.
     pub abandon_violation: f64,
+    /// Guard against the Maratos effect: the merit ignores violations below half the
+    /// feasibility tolerance, and a second-order correction is tried in the region of the
+    /// rejected step and, if taken, judged on its own merit ratio. Off by default: it finds
+    /// markedly shorter plans, which need re-validation in the testbed (see the README).
+    pub maratos_guard: bool,
 }
 
 impl Default for SqpOptions {
@@ -65,6 +71,7 @@ impl Default for SqpOptions {
             initial_radius: 0.25,
             abandon_after: 40,
             abandon_violation: 0.05,
+            maratos_guard: false,
         }
     }
 }
@@ -110,8 +117,9 @@ fn violation(c: &DVector<f64>) -> f64 {
     c.iter().fold(0.0f64, |m, &v| m.max(v))
 }
 
-fn l1_violation(c: &DVector<f64>) -> f64 {
-    c.iter().map(|&v| v.max(0.0)).sum()
+/// `Σ max(0, cⱼ − τ)`: the merit's violation (τ > 0 with the Maratos guard).
+fn l1_violation(c: &DVector<f64>, tau: f64) -> f64 {
+    c.iter().map(|&v| (v - tau).max(0.0)).sum()
 }
 
 /// The trust region after a step of ∞-norm `step_norm` with actual/predicted merit decrease
@@ -170,6 +178,11 @@ pub fn solve(
     let mut iterations = 0;
     let mut status = SqpStatus::MaxIterations;
     let mut history: Vec<f64> = Vec::new();
+    let tau = if opts.maratos_guard {
+        0.5 * opts.feasibility_tol
+    } else {
+        0.0
+    };
     // gradient and Jacobian at the current point: forward differences of the problem's
     // surrogate there (each difference quotient counts as an evaluation)
     let derivs = |p: &Point| -> Result<(DVector<f64>, DMatrix<f64>)> {
@@ -245,9 +258,9 @@ pub fn solve(
         }
         merit_rho = merit_rho.max(rho);
         let model_viol: f64 = (0..m)
-            .map(|j| (cur.c[j] + jac.row(j).dot(&p.transpose())).max(0.0))
+            .map(|j| (cur.c[j] + jac.row(j).dot(&p.transpose()) - tau).max(0.0))
             .sum();
-        let pred = merit_rho * l1_violation(&cur.c)
+        let pred = merit_rho * l1_violation(&cur.c, tau)
             - (g.dot(&p) + 0.5 * p.dot(&(&b * &p)) + merit_rho * model_viol);
         let step_norm = p.amax();
         let feasible = violation(&cur.c) <= opts.feasibility_tol;
@@ -273,17 +286,17 @@ pub fn solve(
             }
             continue;
         }
-        let merit_cur = cur.f + merit_rho * l1_violation(&cur.c);
+        let merit_cur = cur.f + merit_rho * l1_violation(&cur.c, tau);
         let z_new = &cur.z + &p;
         let accepted = match eval(&z_new) {
             Ok((f_new, c_new)) => {
-                let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new));
+                let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new, tau));
                 let ratio = ared / pred.max(1e-300);
                 if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
                     eprintln!(
                         "    ratio = {ratio:.3} pred = {pred:.3e} ared = {ared:.3e} df = {:.3e} dviol = {:.3e} model df = {:.3e}",
                         f_new - cur.f,
-                        l1_violation(&c_new) - l1_violation(&cur.c),
+                        l1_violation(&c_new, tau) - l1_violation(&cur.c, tau),
                         g.dot(&p)
                     );
                 }
@@ -299,25 +312,38 @@ pub fn solve(
                     ))
                 } else {
                     // Second-order correction (against the Maratos effect): re-solve the QP
-                    // in the shrunk region with the linearisation shifted by the curvature
-                    // seen along p.
-                    radius = next_radius(radius, ratio, step_norm);
+                    // with the linearisation shifted by the curvature seen along p, in the
+                    // shrunk region (or, with the guard, in the same one).
+                    let shrunk = next_radius(radius, ratio, step_norm);
+                    if !opts.maratos_guard {
+                        radius = shrunk;
+                    }
                     let c_soc = &c_new - &jac * &p;
-                    solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
-                        .ok()
-                        .and_then(|qp2| {
-                            let z2 = &cur.z + &qp2.step;
-                            let (f2, c2) = eval(&z2).ok()?;
-                            let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
-                            (ared2 / pred.max(1e-300) > 0.05).then_some((
-                                Point {
-                                    z: z2,
-                                    f: f2,
-                                    c: c2,
-                                },
-                                qp2.step,
-                            ))
-                        })
+                    let soc =
+                        solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
+                            .ok()
+                            .and_then(|qp2| {
+                                let z2 = &cur.z + &qp2.step;
+                                let (f2, c2) = eval(&z2).ok()?;
+                                let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2, tau));
+                                let ratio2 = ared2 / pred.max(1e-300);
+                                (ratio2 > 0.05).then_some((
+                                    Point {
+                                        z: z2,
+                                        f: f2,
+                                        c: c2,
+                                    },
+                                    qp2.step,
+                                    ratio2,
+                                ))
+                            });
+                    if opts.maratos_guard {
+                        radius = match &soc {
+                            Some((_, _, ratio2)) => next_radius(radius, *ratio2, step_norm),
+                            None => shrunk,
+                        };
+                    }
+                    soc.map(|(next, step, _)| (next, step))
                 }
             }
             Err(_) => {
