@@ -1,6 +1,7 @@
 //! §IX-B in closed loop with MuJoCo: the slip estimator converges the paper's repositioning
 //! regrasp to 1 mm / 1° within three iterations from either side of the planning μ, the
-//! paper's fixed-μ loop does not, and a world at μ = 0.34 ends with an infeasibility verdict.
+//! paper's fixed-μ loop does not, a world at μ = 0.34 ends with an infeasibility verdict, a
+//! plate thrown out of the pinch ends the loop, and a μ fit that explains little is not used.
 use std::process::Command;
 
 use slidegrasp::scenario::{Scenario, Verdict, run};
@@ -100,6 +101,52 @@ fn a_world_at_mu_0_34_ends_infeasible_with_exit_code_1() {
             .as_str()
             .unwrap()
             .contains("no feasible plan")
+    );
+}
+
+#[test]
+fn a_plate_thrown_out_of_the_pinch_ends_the_loop_with_exit_code_1() {
+    // planned at μ 0.2 in a 0.1 world, the sticking phases need twice the friction there is
+    let dir = std::env::temp_dir().join(format!("slidegrasp-lost-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("lost.toml");
+    std::fs::write(
+        &file,
+        "[grasp]\ninitial = [-0.011, -0.022, 164.0]\ngoal = [0.0, 0.0, 180.0]\n\
+         [friction]\nmu_plan = 0.2\nmu_true = 0.1\n[loop]\nestimator = \"none\"\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+        .args(["scenario", file.to_str().unwrap(), "--json", "--no-record"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["verdict"]["verdict"], "grasp-lost");
+    assert!(v["verdict"]["gamma"].as_f64().unwrap() > v["verdict"]["gamma_max"].as_f64().unwrap());
+    assert_eq!(v["iterations"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn a_mu_fit_that_cannot_explain_the_miss_is_not_trusted() {
+    // measured: the 15° mixed regrasp at μ 0.16 in a 0.17 world misses by 9.7 mm / 7.2°; the
+    // best 1-D fit (μ ≈ 0.21) still leaves 5.6 mm / 7.1° and, trusted, threw the plate out of
+    // the pinch on the next try. Kept at 0.16 the loop goes 9.7 → 6.2 → 3.9 mm.
+    let r = run(&scenario("rotation.toml"), &mut ()).unwrap();
+    let first = r.iterations[0].estimate.unwrap();
+    assert!(!first.trusted && first.fit > 0.19, "{first:?}");
+    assert_eq!(first.mu, 0.16);
+    assert!(!matches!(r.verdict, Verdict::GraspLost { .. }), "{r:#?}");
+    assert!(
+        r.iterations
+            .windows(2)
+            .all(|w| w[1].error[0] < w[0].error[0]),
+        "{r:#?}"
     );
 }
 

@@ -164,6 +164,7 @@ fn table(s: &Scenario, r: &ScenarioReport) -> String {
         Verdict::OutsideTolerance => format!("outside tolerance after {} iterations: final error {:.3} mm / {:.3} deg\n", r.iterations.len(), r.final_error_mm, r.final_error_deg),
         Verdict::Infeasible { mu, mu_at_least: Some(b), reason } => format!("infeasible at the estimated mu >= {b:.4} (no slip observed; planned with {mu:.4}): {reason}\n"),
         Verdict::Infeasible { mu, mu_at_least: None, reason } => format!("infeasible at the estimated mu = {mu:.4}: {reason}\n"),
+        Verdict::GraspLost { measured, gamma, gamma_max } => format!("grasp lost: the plate left the pinch (measured r_B = [{:.4} m, {:.4} m, {:.1} deg], gamma = {gamma:.4} m > gamma_max = {gamma_max:.4} m)\n", measured[0], measured[1], measured[2]),
     });
     t
 }

@@ -7,7 +7,8 @@
 //! bounds μ from below: the smallest μ at which the model holds the plate stuck through the
 //! planned motion (the executed one tracked it to a fraction of a millimetre, and its sampled
 //! accelerations are too noisy for this), `μ* = μ · max_t s(w(t))` since the utilization
-//! scales as 1/μ; the estimate is then raised 25 % past that bound.
+//! scales as 1/μ; the estimate is then raised 25 % past that bound. A fit that leaves more
+//! than half of the miss unexplained is not trusted and μ is kept (see [`MuEstimate`]).
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -18,8 +19,15 @@ use crate::pinch::{PinchGrasp, PinchParams};
 /// The estimate and how it was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MuEstimate {
-    /// Estimated μ.
+    /// The μ to plan with next: the fit if it is trusted, else the previous μ.
     pub mu: f64,
+    /// The best-fitting μ (or 1.25 μ* without slip).
+    pub fit: f64,
+    /// Whether the fit explains at least half of the deviation from the plan (cost of the
+    /// residual ≤ ½ cost of the miss predicted at the previous μ). A fit that does not is a
+    /// model mismatch μ cannot absorb (e.g. torsional friction), and raising μ on it risks a
+    /// plan that needs more friction than the world has, so μ is kept.
+    pub trusted: bool,
     /// When no slip was seen: the lower bound μ* (and `mu` = 1.25 μ*).
     pub lower_bound: Option<f64>,
     /// Misfit of the model at `mu` (mm, deg).
@@ -84,6 +92,8 @@ pub fn estimate_mu(
             .unwrap_or([f64::NAN; 2]);
         return Ok(MuEstimate {
             mu,
+            fit: mu,
+            trusted: true,
             lower_bound: Some(bound),
             residual,
             evaluations,
@@ -135,12 +145,18 @@ pub fn estimate_mu(
                 .unwrap_or(f64::INFINITY);
         }
     }
-    let mu = 0.5 * (a + b);
-    let residual = final_at(mu)
+    let fit = 0.5 * (a + b);
+    let residual = final_at(fit)
         .map(|r| misfit(&r, r_obs))
         .unwrap_or([f64::NAN; 2]);
+    let miss = final_at(mu_prev)
+        .map(|r| cost(misfit(&r, r_obs)))
+        .unwrap_or(f64::INFINITY);
+    let trusted = cost(residual) <= 0.5 * miss; // false for NaN
     Ok(MuEstimate {
-        mu,
+        mu: if trusted { fit } else { mu_prev },
+        fit,
+        trusted,
         lower_bound: None,
         residual,
         evaluations,

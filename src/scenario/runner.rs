@@ -62,6 +62,15 @@ pub enum Verdict {
         /// The planner's reason (the binding constraint).
         reason: String,
     },
+    /// The simulated plate left the pinch: the measured grasp lies beyond γ_max (eq. 38).
+    GraspLost {
+        /// The measured grasp (m, m, deg).
+        measured: [f64; 3],
+        /// Its γ = |r_xy| (m).
+        gamma: f64,
+        /// γ_max (m).
+        gamma_max: f64,
+    },
 }
 
 /// The outcome of [`run`].
@@ -135,6 +144,15 @@ pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioRepo
             break;
         }
         if k > s.max_iterations {
+            break;
+        }
+        let gamma = r_meas.xy().norm();
+        if gamma > s.pinch.gamma_max() {
+            verdict = Verdict::GraspLost {
+                measured: deg(&r_meas),
+                gamma,
+                gamma_max: s.pinch.gamma_max(),
+            };
             break;
         }
         let req = PlanRequest {
