@@ -123,15 +123,15 @@ fn utilization_gradients_match_finite_differences_and_each_other() {
             // Euler's relation for a gauge: ∇s·w = s. Newton's gradient is checked to 1e-5 by
             // central differences; clarabel's duals carry its interior-point tolerances.
             assert!((newton.gradient.dot(&w) - newton.s).abs() <= 1e-9 * newton.s);
+            let s = |w: Vector3<f64>| {
+                gls.utilization_with(&w, UtilizationMethod::DualNewton)
+                    .unwrap()
+                    .s
+            };
             for i in 0..3 {
                 let h = 1e-6 * WRENCH_SCALE[i];
                 let mut e = Vector3::zeros();
                 e[i] = h;
-                let s = |w: Vector3<f64>| {
-                    gls.utilization_with(&w, UtilizationMethod::DualNewton)
-                        .unwrap()
-                        .s
-                };
                 let fd = (s(w + e) - s(w - e)) / (2.0 * h);
                 let tol = 1e-5 * newton.gradient.norm();
                 assert!(

@@ -9,7 +9,7 @@ use super::slide::SlideProfile;
 use super::sqp::{self, Nlp, SqpOptions, SqpStatus};
 use super::trajectory::{DesignVars, Phase, Trajectory};
 use crate::arm::{ArmConfig, JointState, Planar3R};
-use crate::dynamics::{GraspModel, HandState, HandTrajectory, IntegratorOptions, simulate};
+use crate::dynamics::{GraspModel, HandState, HandTrajectory, IntegratorOptions, T, simulate};
 use crate::error::{Error, Result, check};
 use crate::friction::GraspLimitSurface;
 use crate::pinch::{PinchGrasp, PinchParams};
@@ -336,21 +336,18 @@ impl Friction<'_> {
 }
 
 impl Problem<'_> {
-    /// The wrench sticking needs, `M q̈_o − g` (eq. 13), in the body frame.
+    /// The wrench sticking needs, `M q̈_o − g` (eq. 13), in the body frame (`T(θ)ᵀ`, eq. 18).
     fn sticking_wrench_body(&self, q_o: &Vector3<f64>, qdd_o: &Vector3<f64>) -> Vector3<f64> {
-        let w = self.m * qdd_o - self.g;
-        let (s, c) = q_o.z.sin_cos();
-        Vector3::new(c * w.x + s * w.y, -s * w.x + c * w.y, w.z)
+        T(q_o.z).transpose() * (self.m * qdd_o - self.g)
     }
 
-    /// Friction utilization of the sticking wrench.
-    fn utilization(
-        &self,
-        gls: &GraspLimitSurface,
-        q_o: &Vector3<f64>,
-        qdd_o: &Vector3<f64>,
-    ) -> Result<f64> {
-        Ok(gls.utilization(&self.sticking_wrench_body(q_o, qdd_o))?.s)
+    /// The grasp limit surface a phase sticks with (none while sliding).
+    fn sticking_gls(&self, phase: Phase) -> Option<&GraspLimitSurface> {
+        match phase {
+            Phase::Stick1 => Some(&self.gls_init),
+            Phase::Stick2 => Some(&self.gls_goal),
+            Phase::Slide => None,
+        }
     }
 
     fn evaluate_labelled(&self, x: &[f64], labels: bool) -> Result<(f64, Vec<f64>, Vec<String>)> {
@@ -455,12 +452,7 @@ impl Problem<'_> {
                 });
                 effort += (js.qdd[i] / cfg.qdd_max[i]).powi(2) * dt;
             }
-            let gls = match p.phase {
-                Phase::Stick1 => Some(&self.gls_init),
-                Phase::Stick2 => Some(&self.gls_goal),
-                Phase::Slide => None,
-            };
-            if let Some(gls) = gls {
+            if let Some(gls) = self.sticking_gls(p.phase) {
                 let s = friction.utilization(gls, &self.sticking_wrench_body(&p.q_o, &p.qdd_o))?;
                 col.push(s / (1.0 - o.margin) - 1.0, || {
                     format!(
@@ -687,10 +679,12 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         let pt = traj.point(phase, t);
         let js = arm.joint_state(&pt.hand, q_ref.as_ref())?;
         q_ref = Some(js.q);
-        let utilization = match phase {
-            Phase::Stick1 => Some(problem.utilization(&problem.gls_init, &pt.q_o, &pt.qdd_o)?),
-            Phase::Stick2 => Some(problem.utilization(&problem.gls_goal, &pt.q_o, &pt.qdd_o)?),
-            Phase::Slide => None,
+        let utilization = match problem.sticking_gls(phase) {
+            Some(gls) => Some(
+                Friction::Solve
+                    .utilization(gls, &problem.sticking_wrench_body(&pt.q_o, &pt.qdd_o))?,
+            ),
+            None => None,
         };
         if let Some(u) = utilization {
             max_util = max_util.max(u);

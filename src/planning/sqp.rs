@@ -6,9 +6,10 @@
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
 //! `f + ρ Σ max(0, cⱼ)`; a rejected step gets a second-order correction
-//! ([`SqpOptions::maratos_guard`] strengthens both against the Maratos effect). B is a damped-BFGS approximation of the Lagrangian Hessian. The
-//! elastic slack `t` keeps an infeasible linearisation solvable, so a problem without a
-//! feasible point ends with its least violation and the constraint that binds, not a stall.
+//! ([`SqpOptions::maratos_guard`] strengthens both against the Maratos effect). B is a
+//! damped-BFGS approximation of the Lagrangian Hessian. The elastic slack `t` keeps an
+//! infeasible linearisation solvable, so a problem without a feasible point ends with its
+//! least violation and the constraint that binds, not a stall.
 use std::cell::Cell;
 
 use clarabel::algebra::CscMatrix;
@@ -178,6 +179,7 @@ pub fn solve(
     let mut iterations = 0;
     let mut status = SqpStatus::MaxIterations;
     let mut history: Vec<f64> = Vec::new();
+    let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
     let tau = if opts.maratos_guard {
         0.5 * opts.feasibility_tol
     } else {
@@ -231,7 +233,7 @@ pub fn solve(
             }
         };
         let p = qp.step;
-        if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
+        if trace {
             eprintln!(
                 "sqp {iterations:3}: f = {:.6} viol = {:.3e} |p| = {:.3e} radius = {:.3e} rho = {:.1e} active = {}",
                 cur.f,
@@ -292,13 +294,8 @@ pub fn solve(
             Ok((f_new, c_new)) => {
                 let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new, tau));
                 let ratio = ared / pred.max(1e-300);
-                if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
-                    eprintln!(
-                        "    ratio = {ratio:.3} pred = {pred:.3e} ared = {ared:.3e} df = {:.3e} dviol = {:.3e} model df = {:.3e}",
-                        f_new - cur.f,
-                        l1_violation(&c_new, tau) - l1_violation(&cur.c, tau),
-                        g.dot(&p)
-                    );
+                if trace {
+                    eprintln!("    ratio = {ratio:.3} pred = {pred:.3e} ared = {ared:.3e}");
                 }
                 if ratio > 0.05 {
                     radius = next_radius(radius, ratio, step_norm);

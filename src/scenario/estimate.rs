@@ -30,7 +30,7 @@ pub struct MuEstimate {
     pub trusted: bool,
     /// When no slip was seen: the lower bound μ* (and `mu` = 1.25 μ*).
     pub lower_bound: Option<f64>,
-    /// Misfit of the model at `mu` (mm, deg).
+    /// Misfit of the model at `fit` (mm, deg).
     pub residual: [f64; 2],
     /// Forward simulations run.
     pub evaluations: usize,
