@@ -84,6 +84,7 @@ fn a_world_at_mu_0_34_ends_infeasible_with_exit_code_1() {
             "scenario",
             concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/repos-mu034.toml"),
             "--json",
+            "--no-record",
         ])
         .output()
         .unwrap();
