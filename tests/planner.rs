@@ -1,7 +1,8 @@
 //! §VII/§IX-A: the planner finds the paper's repositioning regrasp; the plan keeps Table I's
 //! limits on the dense 500 Hz trajectory and the friction margin in its sticking phases, passes
 //! an independent forward check, is deterministic, and unreachable goals are errors naming the
-//! binding constraint; the SQP's Maratos guard finds shorter plans that keep every check.
+//! binding constraint; the SQP's Maratos guard finds shorter plans that keep every check; the
+//! coarse-to-fine search ends at plans no longer than a search on the full problem.
 use nalgebra::Vector3;
 use slidegrasp::Error;
 use slidegrasp::arm::ArmConfig;
@@ -92,7 +93,8 @@ fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
 
 #[test]
 fn the_maratos_guard_finds_shorter_plans_that_keep_every_check() {
-    // measured T_total: 0.488 -> 0.397 s, 0.529 -> 0.214 s, 1.270 -> 1.221 s
+    // measured T_total (coarse-to-fine search): 0.476 -> 0.403 s, 0.457 -> 0.213 s,
+    // 1.215 -> 0.775 s
     for (init, goal) in [REPOS, TRANSLATION, MIXED] {
         let req = request(init, goal, 0.16);
         let default = plan(&req).unwrap();
@@ -116,6 +118,35 @@ fn planning_is_deterministic() {
     let b = plan(&req).unwrap();
     assert_eq!(a.vars.to_vec(), b.vars.to_vec());
     assert_eq!(a.iterations, b.iterations);
+    // the difference quotients run in parallel; one thread gives the very same plan
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let c = one.install(|| plan(&req).unwrap());
+    assert_eq!(a.vars.to_vec(), c.vars.to_vec());
+    assert_eq!(a.evaluations, c.evaluations);
+}
+
+#[test]
+fn the_coarse_to_fine_search_is_no_worse_than_a_full_search() {
+    // measured T_total: 0.476 vs 0.488 s (§IX-A), 0.457 vs 0.529 s (translation)
+    for (init, goal) in [REPOS, TRANSLATION] {
+        let req = request(init, goal, 0.16);
+        let fast = checked_plan(&req);
+        assert!(fast.refine_iterations > 0);
+        let mut full = req.clone();
+        full.options.coarse = None;
+        let slow = checked_plan(&full);
+        assert_eq!(slow.refine_iterations, 0);
+        let total = |p: &Plan| p.vars.t1 + p.vars.t2 + p.vars.t3;
+        assert!(
+            total(&fast) <= total(&slow) * 1.001,
+            "{} vs {}",
+            total(&fast),
+            total(&slow)
+        );
+    }
 }
 
 #[test]

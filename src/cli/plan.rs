@@ -193,6 +193,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         "solve_ms": p.solve_ms,
         "optimize_ms": p.optimize_ms,
         "iterations": p.iterations,
+        "refine_iterations": p.refine_iterations,
         "evaluations": p.evaluations,
         "starts": p.starts,
         "max_utilization": p.max_utilization,
@@ -218,7 +219,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
     };
     let text = format!(
         "plan ({:?}, mu = {}): T1 = {:.3} s, T2 = {:.3} s, T3 = {:.3} s (paper: 0.64 / 0.29 / 1.33 s)\n\
-         solved in {:.1} ms ({} SQP iterations, {} evaluations, {} starts); max utilization {:.3}\n\
+         solved in {:.1} ms ({} SQP iterations + {} refining, {} evaluations, {} starts); max utilization {:.3}\n\
          forward check: {:.4} mm / {:.4} deg\n\
          mu -{d}%: {}; mu +{d}%: {}\n\
          normal force -{d}%: {}; +{d}%: {}\n{}",
@@ -229,6 +230,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         p.vars.t3,
         p.solve_ms,
         p.iterations,
+        p.refine_iterations,
         p.evaluations,
         p.starts,
         p.max_utilization,

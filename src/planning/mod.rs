@@ -7,7 +7,9 @@
 //! inverse sliding dynamics ([`SlideProfile`]). The paper's equality constraints
 //! `r_fᴮ(T₁) = r_init`, `r_fᴮ(T₁+T₂) = r_goal` hold by construction, so planning is an
 //! inequality-constrained optimisation, solved by the SQP of [`sqp`] (the paper used fmincon's
-//! SQP), with constraints sampled in time on both sides of the acceleration jumps:
+//! SQP) coarse to fine ([`CoarseSearch`]: the starts on a coarsely sampled copy of the problem,
+//! the best end point refined on the full one), with constraints sampled in time on both sides
+//! of the acceleration jumps:
 //!
 //! * friction utilization `s(M q̈_o − g) ≤ 1 − margin` in both sticking phases (§V-B);
 //! * joint positions, speeds and accelerations within Table I (with a small back-off so the
@@ -33,8 +35,8 @@ mod trajectory;
 
 pub use cubic::Cubic;
 pub use planner::{
-    ForwardCheck, Objective, Plan, PlanRequest, PlanSample, PlannerOptions, Sensitivity,
-    max_feasible_mu, plan,
+    CoarseSearch, ForwardCheck, Objective, Plan, PlanRequest, PlanSample, PlannerOptions,
+    Sensitivity, max_feasible_mu, plan,
 };
 pub use slide::{SlideNodes, SlideProfile};
 pub use trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};

@@ -55,8 +55,35 @@ pub struct PlannerOptions {
     pub headings: usize,
     /// At most this many initial guesses go to the SQP (least violating first).
     pub max_starts: usize,
-    /// SQP settings.
+    /// Coarse-to-fine search (None: the starts are solved on the full problem).
+    pub coarse: Option<CoarseSearch>,
+    /// SQP settings (of the search; the refinement has its own iteration limit).
     pub sqp: SqpOptions,
+}
+
+/// Coarse-to-fine search. The SQP's progress from a start is limited by how far a step can go
+/// along curved active constraints, not by the cost of a step, so the starts are solved on the
+/// same problem sampled coarsely (about a quarter of the work per evaluation), and only the
+/// best end point is refined on the full problem. The refinement enforces every constraint at
+/// the full sampling density; a plan is feasible there or not returned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoarseSearch {
+    /// Constraint samples per phase of the search problem.
+    pub samples_per_phase: usize,
+    /// Slide integration intervals of the search problem.
+    pub slide_intervals: usize,
+    /// SQP iterations of the refinement on the full problem.
+    pub refine_iterations: usize,
+}
+
+impl Default for CoarseSearch {
+    fn default() -> Self {
+        Self {
+            samples_per_phase: 10,
+            slide_intervals: 50,
+            refine_iterations: 30,
+        }
+    }
 }
 
 impl Default for PlannerOptions {
@@ -75,6 +102,7 @@ impl Default for PlannerOptions {
             forward_tolerance_deg: 0.5,
             headings: 8,
             max_starts: 6,
+            coarse: Some(CoarseSearch::default()),
             sqp: SqpOptions::default(),
         }
     }
@@ -152,8 +180,10 @@ pub struct Plan {
     /// SQP status: `converged` or `max-iterations` (a returned plan is always feasible and
     /// passed its forward check).
     pub status: SqpStatus,
-    /// SQP iterations (of the successful start).
+    /// SQP iterations of the successful start (of the search, coarse or not).
     pub iterations: usize,
+    /// SQP iterations of the refinement on the full problem (0 without a coarse search).
+    pub refine_iterations: usize,
     /// Objective and constraint evaluations, all starts.
     pub evaluations: usize,
     /// Initial guesses tried.
@@ -335,7 +365,36 @@ impl Friction<'_> {
     }
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    fn new(
+        req: &'a PlanRequest,
+        model: &PinchGrasp,
+        profile: &'a SlideProfile,
+        arm: &Planar3R,
+    ) -> Result<Self> {
+        Ok(Self {
+            req,
+            arm: arm.clone(),
+            profile,
+            gls_init: model.limit_surface(&req.r_init.xy(), req.r_init.z)?,
+            gls_goal: model.limit_surface(&req.r_goal.xy(), req.r_goal.z)?,
+            m: model.mass_matrix(),
+            g: model.gravity(),
+        })
+    }
+
+    /// The verdict for a point the SQP could not make feasible: its most violated constraint.
+    fn infeasible(&self, x: &[f64]) -> Result<Error> {
+        let (_, c, labels) = self.evaluate_labelled(x, true)?;
+        let j = (0..c.len())
+            .max_by(|&a, &b| c[a].total_cmp(&c[b]))
+            .unwrap_or(0);
+        Ok(Error::Infeasible {
+            binding: labels.get(j).cloned().unwrap_or_default(),
+            violation: c[j].max(0.0),
+        })
+    }
+
     /// The wrench sticking needs, `M q̈_o − g` (eq. 13), in the body frame (`T(θ)ᵀ`, eq. 18).
     fn sticking_wrench_body(&self, q_o: &Vector3<f64>, qdd_o: &Vector3<f64>) -> Vector3<f64> {
         T(q_o.z).transpose() * (self.m * qdd_o - self.g)
@@ -575,15 +634,30 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let model = PinchGrasp::new(req.params)?;
     let profile = SlideProfile::new(&model, &req.r_init, &req.r_goal, o.slide_intervals)?;
     let arm = Planar3R::new(req.arm.clone())?;
-    let problem = Problem {
-        req,
-        arm: arm.clone(),
-        profile: &profile,
-        gls_init: model.limit_surface(&req.r_init.xy(), req.r_init.z)?,
-        gls_goal: model.limit_surface(&req.r_goal.xy(), req.r_goal.z)?,
-        m: model.mass_matrix(),
-        g: model.gravity(),
+    let problem = Problem::new(req, &model, &profile, &arm)?;
+    // the problem the starts are solved on: the full one or its coarse sampling
+    let coarse_req = o.coarse.map(|c| PlanRequest {
+        options: PlannerOptions {
+            samples_per_phase: c.samples_per_phase,
+            slide_intervals: c.slide_intervals,
+            ..o
+        },
+        ..req.clone()
+    });
+    let coarse_profile = match &coarse_req {
+        Some(r) => Some(SlideProfile::new(
+            &model,
+            &req.r_init,
+            &req.r_goal,
+            r.options.slide_intervals,
+        )?),
+        None => None,
     };
+    let coarse = match (&coarse_req, &coarse_profile) {
+        (Some(r), Some(pr)) => Some(Problem::new(r, &model, pr, &arm)?),
+        _ => None,
+    };
+    let search = coarse.as_ref().unwrap_or(&problem);
     let p = &req.params;
     let sum_n = p.f_n1().abs() + p.f_n2();
     let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
@@ -593,7 +667,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let mut guesses = Vec::new();
     for t2 in [0.15, 0.25] {
         guesses.extend(candidates(
-            &profile,
+            search.profile,
             &req.r_init,
             &req.r_goal,
             &GuessSettings {
@@ -609,7 +683,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let mut scored: Vec<(f64, DesignVars)> = guesses
         .drain(..)
         .filter_map(|g| {
-            problem
+            search
                 .evaluate(&g.to_vec())
                 .ok()
                 .map(|(_, c)| (c.iter().fold(0.0f64, |m, &v| m.max(v)), g))
@@ -623,7 +697,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     for (_, g) in scored.iter().take(o.max_starts) {
         starts += 1;
         if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
-            let (_, c, labels) = problem.evaluate_labelled(&g.to_vec(), true)?;
+            let (_, c, labels) = search.evaluate_labelled(&g.to_vec(), true)?;
             let mut idx: Vec<usize> = (0..c.len()).collect();
             idx.sort_by(|&a, &b| c[b].total_cmp(&c[a]));
             eprintln!("start {starts}: {:?}", g);
@@ -632,7 +706,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             }
         }
         // a start whose subproblems break down is abandoned, not the whole plan
-        let Ok(rep) = sqp::solve(&problem, &g.to_vec(), &lower, &upper, &scale, &o.sqp) else {
+        let Ok(rep) = sqp::solve(search, &g.to_vec(), &lower, &upper, &scale, &o.sqp) else {
             continue;
         };
         evaluations += rep.evaluations;
@@ -649,20 +723,35 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             break;
         }
     }
-    let rep = best.ok_or_else(|| Error::SolverFailed {
+    let found = best.ok_or_else(|| Error::SolverFailed {
         solver: "planner",
         status: "no initial guess could be evaluated".into(),
     })?;
-    if rep.max_violation > o.sqp.feasibility_tol {
-        let (_, c, labels) = problem.evaluate_labelled(&rep.x, true)?;
-        let j = (0..c.len())
-            .max_by(|&a, &b| c[a].total_cmp(&c[b]))
-            .unwrap_or(0);
-        return Err(Error::Infeasible {
-            binding: labels.get(j).cloned().unwrap_or_default(),
-            violation: c[j].max(0.0),
-        });
+    if found.max_violation > o.sqp.feasibility_tol {
+        return Err(problem.infeasible(&found.x)?);
     }
+    let (rep, refine_iterations) = match o.coarse {
+        Some(c) => {
+            let refine = SqpOptions {
+                max_iterations: c.refine_iterations,
+                ..o.sqp
+            };
+            let r = sqp::solve(&problem, &found.x, &lower, &upper, &scale, &refine)?;
+            evaluations += r.evaluations;
+            if r.max_violation > o.sqp.feasibility_tol {
+                return Err(problem.infeasible(&r.x)?);
+            }
+            let its = r.iterations;
+            (
+                sqp::SqpReport {
+                    iterations: found.iterations,
+                    ..r
+                },
+                its,
+            )
+        }
+        None => (found, 0),
+    };
     let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
     let vars = DesignVars::from_slice(&rep.x);
     let traj = Trajectory::new(&profile, &req.r_init, &req.r_goal, vars);
@@ -752,6 +841,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         vars,
         status: rep.status,
         iterations: rep.iterations,
+        refine_iterations,
         evaluations,
         starts,
         objective_value: rep.objective,

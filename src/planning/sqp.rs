@@ -10,19 +10,21 @@
 //! damped-BFGS approximation of the Lagrangian Hessian. The elastic slack `t` keeps an
 //! infeasible linearisation solvable, so a problem without a feasible point ends with its
 //! least violation and the constraint that binds, not a stall.
-use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 
 /// An evaluation `x ↦ (f(x), c(x))` in physical units.
-pub type EvalFn<'a> = dyn Fn(&[f64]) -> Result<(f64, Vec<f64>)> + 'a;
+pub type EvalFn<'a> = dyn Fn(&[f64]) -> Result<(f64, Vec<f64>)> + Sync + 'a;
 
-/// A problem for [`solve`].
-pub trait Nlp {
+/// A problem for [`solve`]. The difference quotients of a Jacobian are evaluated in parallel
+/// (rayon; inside a one-thread pool they run in order, with identical results).
+pub trait Nlp: Sync {
     /// Objective and constraint values `c(x)` (feasible where every `cⱼ ≤ 0`).
     fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)>;
 
@@ -148,10 +150,10 @@ pub fn solve(
     let sc = DVector::from_column_slice(scale);
     let lb = DVector::from_column_slice(lower).component_div(&sc);
     let ub = DVector::from_column_slice(upper).component_div(&sc);
-    let evaluations = Cell::new(0usize);
+    let evaluations = AtomicUsize::new(0);
     let to_x = |z: &DVector<f64>| -> Vec<f64> { z.component_mul(&sc).iter().copied().collect() };
     let checked = |f: &EvalFn<'_>, z: &DVector<f64>| -> Result<(f64, DVector<f64>)> {
-        evaluations.set(evaluations.get() + 1);
+        evaluations.fetch_add(1, Ordering::Relaxed);
         let (f, c) = f(&to_x(z))?;
         if !f.is_finite() || c.iter().any(|v| !v.is_finite()) {
             return Err(Error::SolverFailed {
@@ -190,25 +192,31 @@ pub fn solve(
     let derivs = |p: &Point| -> Result<(DVector<f64>, DMatrix<f64>)> {
         let near = nlp.surrogate(&to_x(&p.z))?;
         let at = |z: &DVector<f64>| checked(&*near, z);
+        let columns = (0..n)
+            .into_par_iter()
+            .map(|i| -> Result<(f64, DVector<f64>)> {
+                let mut h = opts.fd_step;
+                if p.z[i] + h > ub[i] {
+                    h = -h;
+                }
+                let mut zp = p.z.clone();
+                zp[i] += h;
+                let (fp, cp) = match at(&zp) {
+                    Ok(v) => v,
+                    Err(_) => {
+                        h = -h;
+                        zp[i] = p.z[i] + h;
+                        at(&zp)?
+                    }
+                };
+                Ok(((fp - p.f) / h, (cp - &p.c) / h))
+            })
+            .collect::<Result<Vec<_>>>()?;
         let mut g = DVector::zeros(n);
         let mut jac = DMatrix::zeros(m, n);
-        for i in 0..n {
-            let mut h = opts.fd_step;
-            if p.z[i] + h > ub[i] {
-                h = -h;
-            }
-            let mut zp = p.z.clone();
-            zp[i] += h;
-            let (fp, cp) = match at(&zp) {
-                Ok(v) => v,
-                Err(_) => {
-                    h = -h;
-                    zp[i] = p.z[i] + h;
-                    at(&zp)?
-                }
-            };
-            g[i] = (fp - p.f) / h;
-            jac.set_column(i, &((cp - &p.c) / h));
+        for (i, (gi, col)) in columns.into_iter().enumerate() {
+            g[i] = gi;
+            jac.set_column(i, &col);
         }
         Ok((g, jac))
     };
@@ -400,7 +408,7 @@ pub fn solve(
         max_violation: violation(&cur.c),
         binding,
         iterations,
-        evaluations: evaluations.get(),
+        evaluations: evaluations.into_inner(),
         status,
     })
 }
