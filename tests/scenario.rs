@@ -135,9 +135,9 @@ fn a_plate_thrown_out_of_the_pinch_ends_the_loop_with_exit_code_1() {
 
 #[test]
 fn a_mu_fit_that_cannot_explain_the_miss_is_not_trusted() {
-    // measured: the 15° mixed regrasp at μ 0.16 in a 0.17 world misses by 9.7 mm / 7.2°; the
-    // best 1-D fit (μ ≈ 0.21) still leaves 5.6 mm / 7.1° and, trusted, threw the plate out of
-    // the pinch on the next try. Kept at 0.16 the loop goes 9.7 → 6.2 → 3.9 mm.
+    // measured: the 15° mixed regrasp at μ 0.16 in a 0.17 world misses by 10.2 mm / 7.8°; the
+    // best 1-D fit (μ ≈ 0.199) still leaves 4.7 mm / 6.0° and, trusted, threw the plate out
+    // of the pinch on the next try. Kept at 0.16 the loop goes 10.2 → 6.4 → 1.65 mm.
     let r = run(&scenario("rotation.toml"), &mut ()).unwrap();
     let first = r.iterations[0].estimate.unwrap();
     assert!(!first.trusted && first.fit > 0.19, "{first:?}");

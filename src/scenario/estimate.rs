@@ -3,13 +3,19 @@
 //! The forward model (the stick/slip integrator of [`crate::dynamics`]) is driven by the
 //! *executed* hand motion from the measured initial grasp; μ is the value for which it ends
 //! at the measured final grasp: a log-spaced scan of the misfit
-//! `√((Δxy/1 mm)² + (Δθ/1°)²)` and a golden-section refinement. A run that did not slip only
+//! `e(μ) = (Δx/1 mm, Δy/1 mm, Δθ/1°)` (its nine simulations run in parallel), then
+//! Gauss–Newton on `|e|²` with the Jacobian `de/dμ` by secant through the two latest points,
+//! kept inside the scan's bracket (a 1-D least-squares fit; ~5 simulations where a
+//! golden-section search took 16). A run that did not slip only
 //! bounds μ from below: the smallest μ at which the model holds the plate stuck through the
 //! planned motion (the executed one tracked it to a fraction of a millimetre, and its sampled
 //! accelerations are too noisy for this), `μ* = μ · max_t s(w(t))` since the utilization
 //! scales as 1/μ; the estimate is then raised 25 % past that bound. A fit that leaves more
 //! than half of the miss unexplained is not trusted and μ is kept (see [`MuEstimate`]).
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::dynamics::{HandTrajectory, IntegratorOptions, SampledHand, simulate, sticking_wrench};
@@ -23,8 +29,9 @@ pub struct MuEstimate {
     pub mu: f64,
     /// The best-fitting μ (or 1.25 μ* without slip).
     pub fit: f64,
-    /// Whether the fit explains at least half of the deviation from the plan (cost of the
-    /// residual ≤ ½ cost of the miss predicted at the previous μ). A fit that does not is a
+    /// Whether the fit explains at least half of the deviation: the cost of the residual is at
+    /// most half of both the observed miss of the plan (`r_obs` against `r_planned`) and the
+    /// model's miss at the previous μ under the executed motion. A fit that does not is a
     /// model mismatch μ cannot absorb (e.g. torsional friction), and raising μ on it risks a
     /// plan that needs more friction than the world has, so μ is kept.
     pub trusted: bool,
@@ -41,13 +48,15 @@ fn wrap(a: f64) -> f64 {
 }
 
 /// Estimates μ from the executed hand motion `hand`, the grasp `r0` measured before and `r_obs`
-/// after it; `planned` is the planned hand motion and `mu_prev` the μ it was planned with.
+/// after it; `planned` is the planned hand motion, which was to end at `r_planned`, and
+/// `mu_prev` the μ it was planned with.
 pub fn estimate_mu(
     params: &PinchParams,
     hand: &SampledHand,
     planned: &dyn HandTrajectory,
     r0: &Vector3<f64>,
     r_obs: &Vector3<f64>,
+    r_planned: &Vector3<f64>,
     mu_prev: f64,
 ) -> Result<MuEstimate> {
     check::positive("mu_prev", mu_prev)?;
@@ -55,9 +64,9 @@ pub fn estimate_mu(
         step: 5e-4,
         sample_interval: 1.0,
     };
-    let mut evaluations = 0usize;
-    let mut final_at = |mu: f64| -> Option<Vector3<f64>> {
-        evaluations += 1;
+    let evaluations = AtomicUsize::new(0);
+    let final_at = |mu: f64| -> Option<Vector3<f64>> {
+        evaluations.fetch_add(1, Ordering::Relaxed);
         let model = PinchGrasp::new(PinchParams { mu, ..*params }).ok()?;
         simulate(&model, hand, r0, &opts).ok().map(|s| s.final_r_b)
     };
@@ -67,7 +76,16 @@ pub fn estimate_mu(
             wrap(r.z - target.z).to_degrees().abs(),
         ]
     };
-    let cost = |m: [f64; 2]| m[0].hypot(m[1]);
+    // e(μ): the signed misfit, whose squared norm the fit minimises
+    let residual_at = |mu: f64| -> Option<Vector3<f64>> {
+        final_at(mu).map(|r| {
+            Vector3::new(
+                1e3 * (r.x - r_obs.x),
+                1e3 * (r.y - r_obs.y),
+                wrap(r.z - r_obs.z).to_degrees(),
+            )
+        })
+    };
     let observed = misfit(r_obs, r0);
     if observed[0] < 0.2 && observed[1] < 0.2 {
         // no slip: the friction the planned motion needs to keep the plate stuck at r0
@@ -96,69 +114,84 @@ pub fn estimate_mu(
             trusted: true,
             lower_bound: Some(bound),
             residual,
-            evaluations,
+            evaluations: evaluations.load(Ordering::Relaxed),
         });
     }
     let grid: Vec<f64> = (0..9)
         .map(|k| mu_prev * 0.5 * 6f64.powf(k as f64 / 8.0))
         .collect();
-    let costs: Vec<f64> = grid
-        .iter()
-        .map(|&mu| {
-            final_at(mu)
-                .map(|r| cost(misfit(&r, r_obs)))
-                .unwrap_or(f64::INFINITY)
-        })
-        .collect();
+    let scan: Vec<Option<Vector3<f64>>> = grid.par_iter().map(|&mu| residual_at(mu)).collect();
+    let norm = |e: &Option<Vector3<f64>>| e.map_or(f64::INFINITY, |e| e.norm());
     let best = (0..grid.len())
-        .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
+        .min_by(|&a, &b| norm(&scan[a]).total_cmp(&norm(&scan[b])))
         .unwrap_or(0);
-    let (mut a, mut b) = (
+    let (lo, hi) = (
         grid[best.saturating_sub(1)],
         grid[(best + 1).min(grid.len() - 1)],
     );
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    let mut c = b - phi * (b - a);
-    let mut d = a + phi * (b - a);
-    let mut fc = final_at(c)
-        .map(|r| cost(misfit(&r, r_obs)))
-        .unwrap_or(f64::INFINITY);
-    let mut fd = final_at(d)
-        .map(|r| cost(misfit(&r, r_obs)))
-        .unwrap_or(f64::INFINITY);
-    for _ in 0..14 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - phi * (b - a);
-            fc = final_at(c)
-                .map(|r| cost(misfit(&r, r_obs)))
-                .unwrap_or(f64::INFINITY);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + phi * (b - a);
-            fd = final_at(d)
-                .map(|r| cost(misfit(&r, r_obs)))
-                .unwrap_or(f64::INFINITY);
+    // Gauss–Newton with a secant Jacobian, from the best scan point and its better neighbour
+    let mut fit = grid[best];
+    let mut e_fit = scan[best];
+    if let Some(e0) = e_fit {
+        let neighbour = [
+            best.checked_sub(1),
+            (best + 1 < grid.len()).then_some(best + 1),
+        ]
+        .into_iter()
+        .flatten()
+        .min_by(|&a, &b| norm(&scan[a]).total_cmp(&norm(&scan[b])));
+        let (mut mu_a, mut e_a) = (grid[best], e0);
+        let (mut mu_b, mut e_b) = match neighbour.and_then(|k| scan[k].map(|e| (grid[k], e))) {
+            Some(p) => p,
+            None => (
+                grid[best] * 1.01,
+                residual_at(grid[best] * 1.01).unwrap_or(e0),
+            ),
+        };
+        for _ in 0..8 {
+            let j = (e_b - e_a) / (mu_b - mu_a);
+            let jj = j.norm_squared();
+            if !(jj > 0.0) {
+                break;
+            }
+            let (mu_c, e_c) = if e_a.norm() < e_b.norm() {
+                (mu_a, e_a)
+            } else {
+                (mu_b, e_b)
+            };
+            let mut next = (mu_c - j.dot(&e_c) / jj).clamp(lo, hi);
+            // where the model loses the plate (no final grasp), step back towards mu_c
+            let mut e_next = None;
+            for _ in 0..6 {
+                if (next - mu_c).abs() <= 1e-5 * mu_c {
+                    break;
+                }
+                e_next = residual_at(next);
+                if e_next.is_some() {
+                    break;
+                }
+                next = 0.5 * (next + mu_c);
+            }
+            let Some(e_next) = e_next else {
+                break;
+            };
+            (mu_a, e_a, mu_b, e_b) = (mu_c, e_c, next, e_next);
+            if e_next.norm() < e_fit.map_or(f64::INFINITY, |e| e.norm()) {
+                fit = next;
+                e_fit = Some(e_next);
+            }
         }
     }
-    let fit = 0.5 * (a + b);
-    let residual = final_at(fit)
-        .map(|r| misfit(&r, r_obs))
-        .unwrap_or([f64::NAN; 2]);
-    let miss = final_at(mu_prev)
-        .map(|r| cost(misfit(&r, r_obs)))
-        .unwrap_or(f64::INFINITY);
-    let trusted = cost(residual) <= 0.5 * miss; // false for NaN
+    let residual = e_fit.map_or([f64::NAN; 2], |e| [e.xy().norm(), e.z.abs()]);
+    let deviation = misfit(r_obs, r_planned);
+    let miss = norm(&residual_at(mu_prev)).min(deviation[0].hypot(deviation[1]));
+    let trusted = residual[0].hypot(residual[1]) <= 0.5 * miss; // false for NaN
     Ok(MuEstimate {
         mu: if trusted { fit } else { mu_prev },
         fit,
         trusted,
         lower_bound: None,
         residual,
-        evaluations,
+        evaluations: evaluations.load(Ordering::Relaxed),
     })
 }

@@ -208,6 +208,7 @@ pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioRepo
                     &p.trajectory(),
                     &r_meas,
                     &r_seen,
+                    &s.goal,
                     mu,
                 )?)
             }
