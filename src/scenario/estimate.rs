@@ -151,7 +151,7 @@ pub fn estimate_mu(
         for _ in 0..8 {
             let j = (e_b - e_a) / (mu_b - mu_a);
             let jj = j.norm_squared();
-            if !(jj > 0.0) {
+            if jj.is_nan() || jj <= 0.0 {
                 break;
             }
             let (mu_c, e_c) = if e_a.norm() < e_b.norm() {
