@@ -383,6 +383,54 @@ impl<'a> Problem<'a> {
         })
     }
 
+    /// `g` turned about the object's heading so that the wrist joint (WAM joint 6, which
+    /// carries most of a regrasp's rotation) sweeps through the middle of its range: every
+    /// heading variable shifted, by secant steps on the mid-sweep (a turn also moves the wrist
+    /// and with it joints 1 and 4, so the sweep moves by about twice the turn).
+    fn centre_wrist_joint(&self, mut g: DesignVars) -> DesignVars {
+        let cfg = self.arm.config();
+        let mid = 0.5 * (cfg.q_min[2] + cfg.q_max[2]);
+        let sweep_centre = |g: &DesignVars| {
+            let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, *g);
+            let [_, k1, k2, k3] = traj.knot_times();
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut q_ref = Vector3::zeros();
+            for (phase, a, b) in [
+                (Phase::Stick1, 0.0, k1),
+                (Phase::Slide, k1, k2),
+                (Phase::Stick2, k2, k3),
+            ] {
+                for k in 0..=10 {
+                    let p = traj.point(phase, a + (b - a) * k as f64 / 10.0);
+                    q_ref = self.arm.joint_state_relaxed(&p.hand, &q_ref).q;
+                    lo = lo.min(q_ref.z);
+                    hi = hi.max(q_ref.z);
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let turn = |g: &mut DesignVars, by: f64| {
+            g.q0.z += by;
+            g.q1.z += by;
+            g.q_end.z += by;
+        };
+        let mut c = sweep_centre(&g);
+        let mut slope = 2.0;
+        for _ in 0..3 {
+            let by = (mid - c) / slope;
+            if by.abs() < 1e-3 {
+                break;
+            }
+            turn(&mut g, by);
+            let c_new = sweep_centre(&g);
+            if ((c_new - c) / by).abs() > 0.2 {
+                slope = (c_new - c) / by;
+            }
+            c = c_new;
+        }
+        g
+    }
+
     /// The verdict for a point the SQP could not make feasible: its most violated constraint.
     fn infeasible(&self, x: &[f64]) -> Result<Error> {
         let (_, c, labels) = self.evaluate_labelled(x, true)?;
@@ -679,6 +727,12 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             },
         ));
     }
+    // each heading also with the wrist joint centred in its range
+    let centred: Vec<DesignVars> = guesses
+        .iter()
+        .map(|&g| search.centre_wrist_joint(g))
+        .collect();
+    guesses.extend(centred);
     // try the least-violating starts first
     let mut scored: Vec<(f64, DesignVars)> = guesses
         .drain(..)
