@@ -16,7 +16,7 @@ fn the_recording_holds_the_expected_entities() {
         .unwrap();
     let mut observer = RerunObserver::new(rec, s.arm.clone(), s.pinch);
     let report = run(&s, &mut observer).unwrap();
-    assert_eq!(report.iterations.len(), 1);
+    assert!(report.success && !report.iterations.is_empty(), "{report:#?}");
     let mut entities = BTreeSet::new();
     for msg in storage.take() {
         if let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg {
