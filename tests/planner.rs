@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use slidegrasp::Error;
 use slidegrasp::arm::ArmConfig;
 use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{Phase, Plan, PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{CoarseSearch, Phase, Plan, PlanRequest, PlannerOptions, plan};
 
 fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
     PlanRequest {
@@ -135,6 +135,13 @@ fn the_coarse_to_fine_search_is_no_worse_than_a_full_search() {
         let req = request(init, goal, 0.16);
         let fast = checked_plan(&req);
         assert!(fast.refine_iterations > 0);
+        // a coarse end point the full sampling finds violated is refined further, not lost
+        let mut unrefined = req.clone();
+        unrefined.options.coarse = Some(CoarseSearch {
+            refine_iterations: 0,
+            ..CoarseSearch::default()
+        });
+        assert!(checked_plan(&unrefined).refine_iterations > 0);
         let mut full = req.clone();
         full.options.coarse = None;
         let slow = checked_plan(&full);

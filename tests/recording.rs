@@ -16,7 +16,10 @@ fn the_recording_holds_the_expected_entities() {
         .unwrap();
     let mut observer = RerunObserver::new(rec, s.arm.clone(), s.pinch);
     let report = run(&s, &mut observer).unwrap();
-    assert!(report.success && !report.iterations.is_empty(), "{report:#?}");
+    assert!(
+        report.success && !report.iterations.is_empty(),
+        "{report:#?}"
+    );
     let mut entities = BTreeSet::new();
     for msg in storage.take() {
         if let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg {

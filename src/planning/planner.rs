@@ -72,7 +72,8 @@ pub struct CoarseSearch {
     pub samples_per_phase: usize,
     /// Slide integration intervals of the search problem.
     pub slide_intervals: usize,
-    /// SQP iterations of the refinement on the full problem.
+    /// SQP iterations of the refinement on the full problem; if it ends infeasible there, it
+    /// continues for the search's iteration limit before the plan is declared infeasible.
     pub refine_iterations: usize,
 }
 
@@ -790,12 +791,19 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
                 max_iterations: c.refine_iterations,
                 ..o.sqp
             };
-            let r = sqp::solve(&problem, &found.x, &lower, &upper, &scale, &refine)?;
+            let mut r = sqp::solve(&problem, &found.x, &lower, &upper, &scale, &refine)?;
             evaluations += r.evaluations;
+            let mut its = r.iterations;
+            if r.max_violation > o.sqp.feasibility_tol {
+                // the full sampling found a violation the coarse one missed and the short
+                // refinement did not remove: continue with the search's iteration budget
+                r = sqp::solve(&problem, &r.x, &lower, &upper, &scale, &o.sqp)?;
+                evaluations += r.evaluations;
+                its += r.iterations;
+            }
             if r.max_violation > o.sqp.feasibility_tol {
                 return Err(problem.infeasible(&r.x)?);
             }
-            let its = r.iterations;
             (
                 sqp::SqpReport {
                     iterations: found.iterations,
