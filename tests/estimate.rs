@@ -1,5 +1,6 @@
 //! The slip estimator inverts the forward model: driven by a plan's hand motion in a model
-//! world at μ = 0.15, it recovers 0.15 from the observed final grasp, starting from 0.16.
+//! world at μ = 0.15, it recovers 0.15 from the observed final grasp, starting from 0.16; and
+//! the normal force is not identifiable beside μ: it moves the final grasp the same way.
 use nalgebra::Vector3;
 use slidegrasp::arm::{ArmConfig, Planar3R};
 use slidegrasp::dynamics::{IntegratorOptions, SampledHand, simulate};
@@ -7,15 +8,19 @@ use slidegrasp::pinch::{PinchGrasp, PinchParams};
 use slidegrasp::planning::{PlanRequest, PlannerOptions, plan};
 use slidegrasp::scenario::estimate_mu;
 
-#[test]
-fn the_slip_fit_recovers_the_model_worlds_mu() {
-    let req = PlanRequest {
+fn section_ix_a() -> PlanRequest {
+    PlanRequest {
         r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
         r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
         params: PinchParams::default(),
         arm: ArmConfig::default(),
         options: PlannerOptions::default(),
-    };
+    }
+}
+
+#[test]
+fn the_slip_fit_recovers_the_model_worlds_mu() {
+    let req = section_ix_a();
     assert_eq!(req.params.mu, 0.16);
     let p = plan(&req).unwrap();
     // the executed hand motion: the plan's 500 Hz joint samples through the arm's forward map
@@ -58,4 +63,33 @@ fn the_slip_fit_recovers_the_model_worlds_mu() {
     assert!(e.residual[0] < 0.02 && e.residual[1] < 0.02, "{e:?}");
     // nine scan points, a few Gauss-Newton steps, the miss at the previous μ
     assert!(e.evaluations <= 20, "{e:?}");
+}
+
+#[test]
+fn the_normal_force_moves_the_final_grasp_along_the_same_line_as_mu() {
+    // Sliding friction is μ times the pad pressures, so ±5 % of the spring force (both normal
+    // forces) and ±5 % of μ move the final grasp along one line (measured cos 0.99999, the
+    // spring's effect 0.90 of μ's: the plate's weight does not scale). One observed final
+    // grasp fixes their product, not each: the estimator fits μ at the nominal normal force.
+    let p = plan(&section_ix_a()).unwrap();
+    let s = &p.sensitivity;
+    let span = |a: &[f64; 3], b: &[f64; 3]| {
+        Vector3::new(
+            1e3 * (b[0] - a[0]),
+            1e3 * (b[1] - a[1]),
+            (b[2] - a[2]).to_degrees(),
+        )
+    };
+    let mu = span(
+        &s.mu_minus.as_ref().unwrap().final_r_b,
+        &s.mu_plus.as_ref().unwrap().final_r_b,
+    );
+    let normal = span(
+        &s.normal_minus.as_ref().unwrap().final_r_b,
+        &s.normal_plus.as_ref().unwrap().final_r_b,
+    );
+    let cos = mu.dot(&normal) / (mu.norm() * normal.norm());
+    assert!(cos > 0.999, "cos = {cos}");
+    let ratio = normal.norm() / mu.norm();
+    assert!(ratio > 0.8 && ratio < 1.0, "{ratio}");
 }

@@ -12,6 +12,11 @@
 //! accelerations are too noisy for this), `μ* = μ · max_t s(w(t))` since the utilization
 //! scales as 1/μ; the estimate is then raised 25 % past that bound. A fit that leaves more
 //! than half of the miss unexplained is not trusted and μ is kept (see [`MuEstimate`]).
+//!
+//! The normal force is not estimated: sliding friction is μ times the pad pressures, and a
+//! change of the spring force moves the final grasp along the very line a change of μ does
+//! (cos 0.99999 on the §IX-A plan, tests/estimate.rs), so one observed grasp fixes the product
+//! only. The fitted μ is the effective one at the nominal normal forces.
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
