@@ -5,8 +5,7 @@
 //! at matched μ the first shot misses by what MuJoCo's friction error explains.
 use std::process::Command;
 
-use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::plan;
 use slidegrasp::scenario::{Scenario, Verdict, run};
 
 fn scenario(file: &str) -> Scenario {
@@ -70,22 +69,7 @@ fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
     let s = scenario("matched.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(r.success && r.iterations.len() <= 3, "{r:#?}");
-    let p = plan(&PlanRequest {
-        r_init: s.initial,
-        r_goal: s.goal,
-        params: PinchParams {
-            mu: s.mu_plan,
-            ..s.pinch
-        },
-        arm: s.arm.clone(),
-        options: PlannerOptions {
-            objective: s.objective,
-            margin: s.margin,
-            rate: s.rate,
-            ..PlannerOptions::default()
-        },
-    })
-    .unwrap();
+    let p = plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let bound_mm = 1e3 * d[0].hypot(d[1]) * 0.02 * s.mu_true;
     let first = &r.iterations[0];

@@ -44,7 +44,7 @@ use serde::Deserialize;
 use crate::arm::ArmConfig;
 use crate::error::{Error, Result, check};
 use crate::pinch::PinchParams;
-use crate::planning::Objective;
+use crate::planning::{Objective, PlanRequest, PlannerOptions};
 use crate::simulation::PadModel;
 
 /// How μ is updated between iterations.
@@ -308,6 +308,23 @@ fn key_err(key: &str, value: f64, limit: &str) -> Error {
 }
 
 impl Scenario {
+    /// The planning request of one loop iteration: from grasp `r_init` to the goal, at `mu`,
+    /// with the scenario's arm, object and planner settings.
+    pub fn plan_request(&self, r_init: Vector3<f64>, mu: f64) -> PlanRequest {
+        PlanRequest {
+            r_init,
+            r_goal: self.goal,
+            params: PinchParams { mu, ..self.pinch },
+            arm: self.arm.clone(),
+            options: PlannerOptions {
+                objective: self.objective,
+                margin: self.margin,
+                rate: self.rate,
+                ..PlannerOptions::default()
+            },
+        }
+    }
+
     /// Parses and validates TOML text; `name` is used unless the file names itself.
     pub fn from_toml(text: &str, name: &str) -> Result<Self> {
         let f: File = toml::from_str(text).map_err(|e| Error::InvalidInput {

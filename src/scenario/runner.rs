@@ -8,8 +8,7 @@ use super::config::{Estimator, Scenario};
 use super::estimate::{MuEstimate, estimate_mu};
 use crate::arm::Planar3R;
 use crate::error::{Error, Result};
-use crate::pinch::PinchParams;
-use crate::planning::{Plan, PlanRequest, PlannerOptions, plan};
+use crate::planning::{Plan, plan};
 use crate::simulation::{
     ExecutionOptions, ExecutionReport, JointReference, Testbed, TestbedParams, execute_from,
 };
@@ -155,18 +154,7 @@ pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioRepo
             };
             break;
         }
-        let req = PlanRequest {
-            r_init: r_meas,
-            r_goal: s.goal,
-            params: PinchParams { mu, ..s.pinch },
-            arm: s.arm.clone(),
-            options: PlannerOptions {
-                objective: s.objective,
-                margin: s.margin,
-                rate: s.rate,
-                ..PlannerOptions::default()
-            },
-        };
+        let req = s.plan_request(r_meas, mu);
         let t0 = Instant::now();
         let p = match plan(&req) {
             Ok(p) => p,
