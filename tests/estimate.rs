@@ -1,6 +1,7 @@
 //! The slip estimator inverts the forward model: driven by a plan's hand motion in a model
-//! world at μ = 0.15, it recovers 0.15 from the observed final grasp, starting from 0.16; and
-//! the normal force is not identifiable beside μ: it moves the final grasp the same way.
+//! world at μ = 0.15, it recovers 0.15 from the observed final grasp, starting from 0.16; a
+//! miss no μ can explain leaves μ as it was; and the normal force is not identifiable beside
+//! μ: it moves the final grasp the same way.
 use nalgebra::Vector3;
 use slidegrasp::arm::{ArmConfig, Planar3R};
 use slidegrasp::dynamics::{IntegratorOptions, SampledHand, simulate};
@@ -63,6 +64,52 @@ fn the_slip_fit_recovers_the_model_worlds_mu() {
     assert!(e.residual[0] < 0.02 && e.residual[1] < 0.02, "{e:?}");
     // nine scan points, a few Gauss-Newton steps, the miss at the previous μ
     assert!(e.evaluations <= 20, "{e:?}");
+}
+
+#[test]
+fn a_miss_no_mu_explains_is_not_trusted_and_mu_is_kept() {
+    // An observed final grasp 5 mm / 2° off the plan, at right angles (in mm and degrees) to
+    // the line a change of μ moves it along: the best 1-D fit explains almost none of it, as
+    // with MuJoCo's torsional mismatch on a mixed slide (a trusted fit of 0.199 in a 0.17
+    // world once threw the plate out of the pinch). The estimate keeps 0.16. (The same 5 mm
+    // along the line is fitted, μ = 0.1636, and trusted.)
+    let req = section_ix_a();
+    let p = plan(&req).unwrap();
+    let arm = Planar3R::new(req.arm.clone()).unwrap();
+    let hand = SampledHand::new(
+        p.samples.iter().map(|s| s.t).collect(),
+        p.samples
+            .iter()
+            .map(|s| arm.hand_state(&s.joints))
+            .collect(),
+    )
+    .unwrap();
+    let d = p.sensitivity.d_r_final_d_mu.unwrap();
+    // the line of μ in (mm, mm, deg), and offsets at right angles to it
+    let line = Vector3::new(1e3 * d[0], 1e3 * d[1], d[2].to_degrees()).normalize();
+    let across = Vector3::new(-line.y, line.x, 0.0).normalize();
+    let off = across * 5.0 + line.cross(&across).normalize() * 2.0;
+    let r_obs = Vector3::new(
+        req.r_goal.x + 1e-3 * off.x,
+        req.r_goal.y + 1e-3 * off.y,
+        req.r_goal.z + off.z.to_radians(),
+    );
+    let e = estimate_mu(
+        &req.params,
+        &hand,
+        &p.trajectory(),
+        &req.r_init,
+        &r_obs,
+        &req.r_goal,
+        0.16,
+    )
+    .unwrap();
+    assert!(!e.trusted, "{e:?}");
+    assert_eq!(e.mu, 0.16);
+    assert!(
+        e.residual[0].hypot(e.residual[1]) > 0.5 * off.norm(),
+        "{e:?}"
+    );
 }
 
 #[test]

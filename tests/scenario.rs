@@ -1,8 +1,8 @@
 //! §IX-B in closed loop with MuJoCo: the slip estimator converges the paper's repositioning
 //! regrasp to 1 mm / 1° within three iterations from either side of the planning μ, the
 //! paper's fixed-μ loop does not, a world at μ = 0.34 ends with an infeasibility verdict, a
-//! plate thrown out of the pinch ends the loop, a μ fit that explains little is not used, and
-//! at matched μ the first shot misses by what MuJoCo's friction error explains.
+//! plate thrown out of the pinch ends the loop, and at matched μ the first shot misses by what
+//! MuJoCo's friction error explains.
 use std::process::Command;
 
 use slidegrasp::planning::plan;
@@ -144,24 +144,6 @@ fn a_plate_thrown_out_of_the_pinch_ends_the_loop_with_exit_code_1() {
     assert_eq!(v["verdict"]["verdict"], "grasp-lost");
     assert!(v["verdict"]["gamma"].as_f64().unwrap() > v["verdict"]["gamma_max"].as_f64().unwrap());
     assert_eq!(v["iterations"].as_array().unwrap().len(), 1);
-}
-
-#[test]
-fn a_mu_fit_that_cannot_explain_the_miss_is_not_trusted() {
-    // measured: the 15° mixed regrasp at μ 0.16 in a 0.17 world misses by 10.2 mm / 7.8°; the
-    // best 1-D fit (μ ≈ 0.199) still leaves 4.7 mm / 6.0° and, trusted, threw the plate out
-    // of the pinch on the next try. Kept at 0.16 the loop goes 10.2 → 6.4 → 1.65 mm.
-    let r = run(&scenario("rotation.toml"), &mut ()).unwrap();
-    let first = r.iterations[0].estimate.unwrap();
-    assert!(!first.trusted && first.fit > 0.19, "{first:?}");
-    assert_eq!(first.mu, 0.16);
-    assert!(!matches!(r.verdict, Verdict::GraspLost { .. }), "{r:#?}");
-    assert!(
-        r.iterations
-            .windows(2)
-            .all(|w| w[1].error[0] < w[0].error[0]),
-        "{r:#?}"
-    );
 }
 
 #[test]

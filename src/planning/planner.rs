@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::guess::{GuessSettings, candidates};
 use super::slide::SlideProfile;
 use super::sqp::{self, Nlp, SqpOptions, SqpStatus};
-use super::trajectory::{DesignVars, Phase, Trajectory};
+use super::trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};
 use crate::arm::{ArmConfig, JointState, Planar3R};
 use crate::dynamics::{GraspModel, HandState, HandTrajectory, IntegratorOptions, T, simulate};
 use crate::error::{Error, Result, check};
@@ -247,18 +247,19 @@ impl HandTrajectory for WithHold<'_> {
     }
 }
 
-/// Constraint samples grouped by (phase, kind), each group aggregated into one smooth
-/// constraint by the Kreisselmeier–Steinhauser function
+/// One phase's constraint samples grouped by kind (the order of pushes per sample), each group
+/// aggregated into one smooth constraint by the Kreisselmeier–Steinhauser function
 /// `KS(v) = max v + ln Σ exp(ρ(vₖ − max v)) / ρ ≥ max v` (conservative by at most ln N / ρ),
 /// accumulated in one pass (running max and rescaled sum, no sample storage).
+#[derive(Clone)]
 struct Collector {
     rho: f64,
-    groups: [Group; 3 * SLOTS],
+    groups: [Group; SLOTS],
     labels: bool,
-    phase: usize,
     slot: usize,
 }
 
+#[derive(Clone)]
 struct Group {
     worst: f64,
     /// `Σ exp(ρ(vₖ − worst))`.
@@ -278,18 +279,17 @@ impl Collector {
                 label: String::new(),
             }),
             labels,
-            phase: 0,
             slot: 0,
         }
     }
 
-    fn begin(&mut self, phase: Phase) {
-        self.phase = phase as usize;
+    /// Starts the next sample.
+    fn begin(&mut self) {
         self.slot = 0;
     }
 
     fn push(&mut self, v: f64, label: impl FnOnce() -> String) {
-        let g = &mut self.groups[self.phase * SLOTS + self.slot];
+        let g = &mut self.groups[self.slot];
         self.slot += 1;
         if v > g.worst {
             g.sum = g.sum * (self.rho * (g.worst - v)).exp() + 1.0;
@@ -302,15 +302,28 @@ impl Collector {
             g.sum += (self.rho * (v - g.worst)).exp();
         }
     }
+}
 
-    fn finish(self) -> (Vec<f64>, Vec<String>) {
-        let mut values = Vec::new();
-        let mut labels = Vec::new();
-        for g in self.groups.into_iter().filter(|g| g.sum > 0.0) {
-            values.push(g.worst + g.sum.ln() / self.rho);
-            labels.push(g.label);
-        }
-        (values, labels)
+/// What one phase contributes to an evaluation.
+#[derive(Clone)]
+struct PhaseEval {
+    constraints: Collector,
+    /// `Σ (q̈ᵢ/q̈ᵢ,max)² Δt` over its samples.
+    effort: f64,
+    /// Joint positions at its last sample (the next phase's branch reference).
+    q_last: Vector3<f64>,
+}
+
+const PHASES: [Phase; 3] = [Phase::Stick1, Phase::Slide, Phase::Stick2];
+
+/// The design variables each phase's samples depend on (§VII-B): phase 1 on `q_o(0)`,
+/// `q_o(T₁)`, `q̇_o(T₁)`, `T₁`; the slide on `q_o(T₁)`, `q̇_o(T₁)`, `T₂`; phase 3 on those and
+/// `q_o(T_total)`, `T₃`.
+fn depends(phase: Phase, i: usize) -> bool {
+    match phase {
+        Phase::Stick1 => i <= 9,
+        Phase::Slide => (3..=8).contains(&i) || i == 10,
+        Phase::Stick2 => (3..=8).contains(&i) || i >= 10,
     }
 }
 
@@ -459,54 +472,72 @@ impl<'a> Problem<'a> {
     }
 
     fn evaluate_labelled(&self, x: &[f64], labels: bool) -> Result<(f64, Vec<f64>, Vec<String>)> {
-        self.evaluate_with(x, labels, &mut Friction::Solve)
-    }
-
-    fn evaluate_with(
-        &self,
-        x: &[f64],
-        labels: bool,
-        friction: &mut Friction<'_>,
-    ) -> Result<(f64, Vec<f64>, Vec<String>)> {
         let vars = DesignVars::from_slice(x);
         let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
+        let mut q_ref = None;
+        let mut phases = Vec::with_capacity(3);
+        for phase in PHASES {
+            let e = self.evaluate_phase(&traj, phase, q_ref, labels, &mut Friction::Solve)?;
+            q_ref = Some(e.q_last);
+            phases.push(e);
+        }
+        Ok(self.combine(&vars, &phases))
+    }
+
+    /// The samples of one phase with their effort weights Δt: both ends of the sticking
+    /// phases and every `stride`-th slide node (so both sides of the jumps at T₁ and T₁+T₂).
+    fn phase_points(&self, traj: &Trajectory<'_>, phase: Phase) -> Vec<(TrajectoryPoint, f64)> {
+        let vars = &traj.vars;
+        let n = self.req.options.samples_per_phase.max(2);
+        match phase {
+            Phase::Stick1 => (0..=n)
+                .map(|k| {
+                    let t = vars.t1 * k as f64 / n as f64;
+                    (traj.point(Phase::Stick1, t), vars.t1 / n as f64)
+                })
+                .collect(),
+            Phase::Slide => {
+                let n_slide = self.profile.intervals();
+                let stride = (n_slide / n).max(1);
+                (0..=n_slide)
+                    .step_by(stride)
+                    .chain(std::iter::once(n_slide))
+                    .map(|k| (traj.slide_node(k), vars.t2 / n as f64))
+                    .collect()
+            }
+            Phase::Stick2 => (0..=n)
+                .map(|k| {
+                    let t = vars.t1 + vars.t2 + vars.t3 * k as f64 / n as f64;
+                    (traj.point(Phase::Stick2, t), vars.t3 / n as f64)
+                })
+                .collect(),
+        }
+    }
+
+    /// One phase's constraint samples and effort; `q_ref` is the previous phase's last joint
+    /// position (none for phase 1).
+    fn evaluate_phase(
+        &self,
+        traj: &Trajectory<'_>,
+        phase: Phase,
+        q_ref: Option<Vector3<f64>>,
+        labels: bool,
+        friction: &mut Friction<'_>,
+    ) -> Result<PhaseEval> {
         let o = &self.req.options;
         let cfg = self.arm.config();
         let b = 1.0 - o.limit_backoff;
         let [l1, l2, _] = cfg.links;
         let mut col = Collector::new(o.aggregation, labels);
-        let n = o.samples_per_phase.max(2);
-        let n_slide = self.profile.intervals();
-        let stride = (n_slide / n).max(1);
-        let mut points = Vec::new();
-        for k in 0..=n {
-            points.push((
-                traj.point(Phase::Stick1, vars.t1 * k as f64 / n as f64),
-                vars.t1 / n as f64,
-            ));
-        }
-        for k in (0..=n_slide)
-            .step_by(stride)
-            .chain(std::iter::once(n_slide))
-        {
-            points.push((traj.slide_node(k), vars.t2 / n as f64));
-        }
-        for k in 0..=n {
-            points.push((
-                traj.point(
-                    Phase::Stick2,
-                    vars.t1 + vars.t2 + vars.t3 * k as f64 / n as f64,
-                ),
-                vars.t3 / n as f64,
-            ));
-        }
+        let points = self.phase_points(traj, phase);
         let mut effort = 0.0;
-        let mut q_ref = self
-            .arm
-            .joint_state_relaxed(&points[0].0.hand, &Vector3::zeros())
-            .q;
+        let mut q_ref = q_ref.unwrap_or_else(|| {
+            self.arm
+                .joint_state_relaxed(&points[0].0.hand, &Vector3::zeros())
+                .q
+        });
         for (p, dt) in &points {
-            col.begin(p.phase);
+            col.begin();
             let t = p.t;
             let ph = p.phase.name();
             let d = self.arm.wrist_distance(&p.hand.q);
@@ -570,14 +601,33 @@ impl<'a> Problem<'a> {
                 });
             }
         }
+        Ok(PhaseEval {
+            constraints: col,
+            effort,
+            q_last: q_ref,
+        })
+    }
+
+    /// The objective and the aggregated constraints (in phase order) of three phases.
+    fn combine(&self, vars: &DesignVars, phases: &[PhaseEval]) -> (f64, Vec<f64>, Vec<String>) {
+        let o = &self.req.options;
+        let effort: f64 = phases.iter().map(|p| p.effort).sum();
         let total = vars.t1 + vars.t2 + vars.t3;
         let f = o.effort_weight * effort
             + match o.objective {
                 Objective::Time => total,
                 Objective::Robust => vars.t2 + 0.05 * (vars.t1 + vars.t3),
             };
-        let (values, labels) = col.finish();
-        Ok((f, values, labels))
+        let mut values = Vec::new();
+        let mut labels = Vec::new();
+        for p in phases {
+            let c = &p.constraints;
+            for g in c.groups.iter().filter(|g| g.sum > 0.0) {
+                values.push(g.worst + g.sum.ln() / c.rho);
+                labels.push(g.label.clone());
+            }
+        }
+        (f, values, labels)
     }
 }
 
@@ -587,13 +637,41 @@ impl Nlp for Problem<'_> {
         Ok((f, c))
     }
 
-    /// The evaluation with every friction utilization linearized at `x`: the sticking tests
-    /// are then solved once per Jacobian instead of once per difference quotient.
+    /// The evaluation with every friction utilization linearized at `x`, so the sticking tests
+    /// are solved once per Jacobian instead of once per difference quotient; and a point that
+    /// differs from `x` only in variables a phase does not depend on ([`depends`]) reuses that
+    /// phase's samples from `x`.
     fn surrogate<'s>(&'s self, x: &[f64]) -> Result<Box<sqp::EvalFn<'s>>> {
-        let mut lin = Vec::new();
-        self.evaluate_with(x, false, &mut Friction::Record(&mut lin))?;
+        let x0 = x.to_vec();
+        let vars = DesignVars::from_slice(x);
+        let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
+        let mut lin: [Vec<LinearUtilization>; 3] = Default::default();
+        let mut base = Vec::with_capacity(3);
+        let mut q_ref = None;
+        for (phase, lin) in PHASES.into_iter().zip(lin.iter_mut()) {
+            let e = self.evaluate_phase(&traj, phase, q_ref, false, &mut Friction::Record(lin))?;
+            q_ref = Some(e.q_last);
+            base.push(e);
+        }
         Ok(Box::new(move |x: &[f64]| {
-            let (f, c, _) = self.evaluate_with(x, false, &mut Friction::Linearized(&lin, 0))?;
+            let vars = DesignVars::from_slice(x);
+            let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
+            let mut phases = base.clone();
+            let mut q_ref = None;
+            for (k, phase) in PHASES.into_iter().enumerate() {
+                let moved = (0..x.len()).any(|i| x[i] != x0[i] && depends(phase, i));
+                if moved {
+                    phases[k] = self.evaluate_phase(
+                        &traj,
+                        phase,
+                        q_ref,
+                        false,
+                        &mut Friction::Linearized(&lin[k], 0),
+                    )?;
+                }
+                q_ref = Some(phases[k].q_last);
+            }
+            let (f, c, _) = self.combine(&vars, &phases);
             Ok((f, c))
         }))
     }
@@ -954,4 +1032,62 @@ pub fn max_feasible_mu(
         }
     }
     Ok((Some(a), why))
+}
+
+#[cfg(test)]
+mod tests {
+    //! The surrogate the SQP differentiates agrees with the exact evaluation to first order in
+    //! every variable, whether a phase is recomputed or reused.
+    use super::*;
+
+    #[test]
+    fn the_surrogate_matches_the_exact_evaluation_to_first_order() {
+        let req = PlanRequest {
+            r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
+            r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
+            params: PinchParams::default(),
+            arm: ArmConfig::default(),
+            options: PlannerOptions::default(),
+        };
+        let x = plan(&req).unwrap().vars.to_vec();
+        let model = PinchGrasp::new(req.params).unwrap();
+        let profile = SlideProfile::new(&model, &req.r_init, &req.r_goal, 200).unwrap();
+        let arm = Planar3R::new(req.arm.clone()).unwrap();
+        let problem = Problem::new(&req, &model, &profile, &arm).unwrap();
+        let near = problem.surrogate(&x).unwrap();
+        let (f0, c0) = problem.evaluate(&x).unwrap();
+        let (_, _, scale) = bounds_and_scale();
+        for i in 0..x.len() {
+            // the error of the linearization shrinks like h², a wrong reuse like h
+            let mut errors = Vec::new();
+            for h in [1e-3, 1e-4] {
+                let mut xp = x.clone();
+                xp[i] += h * scale[i];
+                let (fe, ce) = problem.evaluate(&xp).unwrap();
+                let (fs, cs) = near(&xp).unwrap();
+                let e = ce
+                    .iter()
+                    .zip(&cs)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold((fe - fs).abs(), f64::max);
+                let moved = ce
+                    .iter()
+                    .zip(&c0)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold((fe - f0).abs(), f64::max);
+                errors.push((e, moved));
+            }
+            let (e3, m3) = errors[0];
+            let (e4, m4) = errors[1];
+            assert!(m3 > 0.0 && m4 > 0.0, "variable {i} moves nothing");
+            assert!(
+                e3 <= 0.05 * m3 && e4 <= 0.01 * m4,
+                "variable {i}: {errors:?}"
+            );
+            assert!(
+                e4 <= 0.02 * e3 + 1e-12,
+                "variable {i}: not second order: {errors:?}"
+            );
+        }
+    }
 }
