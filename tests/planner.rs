@@ -93,8 +93,8 @@ fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
 
 #[test]
 fn the_maratos_guard_finds_shorter_plans_that_keep_every_check() {
-    // measured T_total (coarse-to-fine search): 0.478 -> 0.403 s, 0.457 -> 0.213 s,
-    // 1.215 -> 0.775 s
+    // measured T_total (coarse-to-fine search): 0.478 -> 0.404 s, 0.457 -> 0.214 s,
+    // 1.199 -> 0.867 s
     for (init, goal) in [REPOS, TRANSLATION, MIXED] {
         let req = request(init, goal, 0.16);
         let default = plan(&req).unwrap();
@@ -130,7 +130,7 @@ fn planning_is_deterministic() {
 
 #[test]
 fn the_coarse_to_fine_search_is_no_worse_than_a_full_search() {
-    // measured T_total: 0.478 vs 0.504 s (§IX-A), 0.457 vs 0.529 s (translation)
+    // measured T_total: 0.478 vs 0.503 s (§IX-A), 0.457 vs 0.529 s (translation)
     for (init, goal) in [REPOS, TRANSLATION] {
         let req = request(init, goal, 0.16);
         let fast = checked_plan(&req);
