@@ -94,7 +94,7 @@ fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
 #[test]
 fn the_maratos_guard_finds_shorter_plans_that_keep_every_check() {
     // measured T_total (coarse-to-fine search): 0.478 -> 0.404 s, 0.457 -> 0.214 s,
-    // 1.199 -> 0.867 s
+    // 1.212 -> 0.867 s
     for (init, goal) in [REPOS, TRANSLATION, MIXED] {
         let req = request(init, goal, 0.16);
         let default = plan(&req).unwrap();

@@ -72,8 +72,9 @@ pub struct CoarseSearch {
     pub samples_per_phase: usize,
     /// Slide integration intervals of the search problem.
     pub slide_intervals: usize,
-    /// SQP iterations of the refinement on the full problem; if it ends infeasible there, it
-    /// continues for the search's iteration limit before the plan is declared infeasible.
+    /// SQP iterations of the refinement on the full problem; while it ends infeasible there,
+    /// it is repeated (at least 10 iterations a round), up to the search's iteration limit,
+    /// before the plan is declared infeasible.
     pub refine_iterations: usize,
 }
 
@@ -872,10 +873,14 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             let mut r = sqp::solve(&problem, &found.x, &lower, &upper, &scale, &refine)?;
             evaluations += r.evaluations;
             let mut its = r.iterations;
-            if r.max_violation > o.sqp.feasibility_tol {
-                // the full sampling found a violation the coarse one missed and the short
-                // refinement did not remove: continue with the search's iteration budget
-                r = sqp::solve(&problem, &r.x, &lower, &upper, &scale, &o.sqp)?;
+            // the full sampling found a violation the coarse one missed and the refinement
+            // did not remove: refine again, up to the search's iteration budget
+            let again = SqpOptions {
+                max_iterations: c.refine_iterations.max(10),
+                ..o.sqp
+            };
+            while r.max_violation > o.sqp.feasibility_tol && its < o.sqp.max_iterations {
+                r = sqp::solve(&problem, &r.x, &lower, &upper, &scale, &again)?;
                 evaluations += r.evaluations;
                 its += r.iterations;
             }
