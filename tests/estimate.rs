@@ -6,8 +6,8 @@ use nalgebra::Vector3;
 use slidegrasp::arm::{ArmConfig, Planar3R};
 use slidegrasp::dynamics::{IntegratorOptions, SampledHand, simulate};
 use slidegrasp::pinch::{PinchGrasp, PinchParams};
-use slidegrasp::planning::{PlanRequest, PlannerOptions, plan};
-use slidegrasp::scenario::estimate_mu;
+use slidegrasp::planning::{Plan, PlanRequest, PlannerOptions, plan};
+use slidegrasp::scenario::{MuEstimate, estimate_mu};
 
 fn section_ix_a() -> PlanRequest {
     PlanRequest {
@@ -19,12 +19,10 @@ fn section_ix_a() -> PlanRequest {
     }
 }
 
-#[test]
-fn the_slip_fit_recovers_the_model_worlds_mu() {
-    let req = section_ix_a();
-    assert_eq!(req.params.mu, 0.16);
-    let p = plan(&req).unwrap();
-    // the executed hand motion: the plan's 500 Hz joint samples through the arm's forward map
+/// The plan and its hand motion as executed: the 500 Hz joint samples through the arm's
+/// forward map.
+fn planned_hand(req: &PlanRequest) -> (Plan, SampledHand) {
+    let p = plan(req).unwrap();
     let arm = Planar3R::new(req.arm.clone()).unwrap();
     let hand = SampledHand::new(
         p.samples.iter().map(|s| s.t).collect(),
@@ -34,6 +32,34 @@ fn the_slip_fit_recovers_the_model_worlds_mu() {
             .collect(),
     )
     .unwrap();
+    (p, hand)
+}
+
+/// The slip fit of an observed final grasp `r_obs` after `p` was executed as `hand`, planned
+/// with μ = 0.16.
+fn fit_from_016(
+    req: &PlanRequest,
+    p: &Plan,
+    hand: &SampledHand,
+    r_obs: &Vector3<f64>,
+) -> MuEstimate {
+    estimate_mu(
+        &req.params,
+        hand,
+        &p.trajectory(),
+        &req.r_init,
+        r_obs,
+        &req.r_goal,
+        0.16,
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_slip_fit_recovers_the_model_worlds_mu() {
+    let req = section_ix_a();
+    assert_eq!(req.params.mu, 0.16);
+    let (p, hand) = planned_hand(&req);
     let world = PinchGrasp::new(PinchParams {
         mu: 0.15,
         ..req.params
@@ -48,16 +74,7 @@ fn the_slip_fit_recovers_the_model_worlds_mu() {
         .final_r_b;
     // the miss is millimetres: there is something to fit
     assert!(1e3 * (r_obs.xy() - req.r_goal.xy()).norm() > 5.0);
-    let e = estimate_mu(
-        &req.params,
-        &hand,
-        &p.trajectory(),
-        &req.r_init,
-        &r_obs,
-        &req.r_goal,
-        0.16,
-    )
-    .unwrap();
+    let e = fit_from_016(&req, &p, &hand, &r_obs);
     assert!(e.trusted && e.lower_bound.is_none(), "{e:?}");
     assert!((e.fit - 0.15).abs() < 1e-4, "{e:?}");
     assert_eq!(e.mu, e.fit);
@@ -74,16 +91,7 @@ fn a_miss_no_mu_explains_is_not_trusted_and_mu_is_kept() {
     // world once threw the plate out of the pinch). The estimate keeps 0.16. (The same 5 mm
     // along the line is fitted, μ = 0.1636, and trusted.)
     let req = section_ix_a();
-    let p = plan(&req).unwrap();
-    let arm = Planar3R::new(req.arm.clone()).unwrap();
-    let hand = SampledHand::new(
-        p.samples.iter().map(|s| s.t).collect(),
-        p.samples
-            .iter()
-            .map(|s| arm.hand_state(&s.joints))
-            .collect(),
-    )
-    .unwrap();
+    let (p, hand) = planned_hand(&req);
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     // the line of μ in (mm, mm, deg), and offsets at right angles to it
     let line = Vector3::new(1e3 * d[0], 1e3 * d[1], d[2].to_degrees()).normalize();
@@ -94,16 +102,7 @@ fn a_miss_no_mu_explains_is_not_trusted_and_mu_is_kept() {
         req.r_goal.y + 1e-3 * off.y,
         req.r_goal.z + off.z.to_radians(),
     );
-    let e = estimate_mu(
-        &req.params,
-        &hand,
-        &p.trajectory(),
-        &req.r_init,
-        &r_obs,
-        &req.r_goal,
-        0.16,
-    )
-    .unwrap();
+    let e = fit_from_016(&req, &p, &hand, &r_obs);
     assert!(!e.trusted, "{e:?}");
     assert_eq!(e.mu, 0.16);
     assert!(
