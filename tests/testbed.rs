@@ -191,7 +191,7 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
-    // error. Measured on the current plan: 1.97 mm against a bound of 4.2 mm, cos = −0.92 to
+    // error. Measured on the current plan: 1.97 mm against a bound of 4.2 mm, cos = +0.92 to
     // ∂r/∂μ, i.e. as if μ were ~0.9 % *higher* for this mixed slide (MuJoCo's mixed slips
     // leave the LS model's direction by ~10°, see identify-ls), not lower as in translation.
     let d = p.sensitivity.d_r_final_d_mu.unwrap();

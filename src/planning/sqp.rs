@@ -59,7 +59,7 @@ pub struct SqpOptions {
     /// Guard against the Maratos effect: the merit ignores violations below half the
     /// feasibility tolerance, and a second-order correction is tried in the region of the
     /// rejected step and, if taken, judged on its own merit ratio. Off by default: it finds
-    /// markedly shorter plans, which need re-validation in the testbed (see the README).
+    /// markedly shorter plans, but the closed loop did worse on them (see the README).
     pub maratos_guard: bool,
 }
 
