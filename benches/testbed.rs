@@ -3,23 +3,14 @@
 //! of steps. Run: `cargo bench --bench testbed`.
 use criterion::{Criterion, criterion_group, criterion_main};
 use mujoco_rs::prelude::*;
-use nalgebra::Vector3;
-use slidegrasp::arm::ArmConfig;
-use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{PlanRequest, plan};
 use slidegrasp::simulation::{
     ExecutionOptions, JointReference, KEYFRAME_Q, Testbed, TestbedParams, execute,
 };
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let req = PlanRequest {
-        r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
-        r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
-        params: PinchParams::default(),
-        arm: ArmConfig::default(),
-        options: PlannerOptions::default(),
-    };
+    let req = PlanRequest::section_ix_a();
     let reference = JointReference::from_plan(&plan(&req).unwrap());
     let params = TestbedParams::default();
     let mut tb = Testbed::new(&params).unwrap();

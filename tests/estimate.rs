@@ -3,21 +3,11 @@
 //! miss no μ can explain leaves μ as it was; and the normal force is not identifiable beside
 //! μ: it moves the final grasp the same way.
 use nalgebra::Vector3;
-use slidegrasp::arm::{ArmConfig, Planar3R};
+use slidegrasp::arm::Planar3R;
 use slidegrasp::dynamics::{IntegratorOptions, SampledHand, simulate};
 use slidegrasp::pinch::{PinchGrasp, PinchParams};
-use slidegrasp::planning::{Plan, PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{Plan, PlanRequest, plan};
 use slidegrasp::scenario::{MuEstimate, estimate_mu};
-
-fn section_ix_a() -> PlanRequest {
-    PlanRequest {
-        r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
-        r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
-        params: PinchParams::default(),
-        arm: ArmConfig::default(),
-        options: PlannerOptions::default(),
-    }
-}
 
 /// The plan and its hand motion as executed: the 500 Hz joint samples through the arm's
 /// forward map.
@@ -57,7 +47,7 @@ fn fit_from_016(
 
 #[test]
 fn the_slip_fit_recovers_the_model_worlds_mu() {
-    let req = section_ix_a();
+    let req = PlanRequest::section_ix_a();
     assert_eq!(req.params.mu, 0.16);
     let (p, hand) = planned_hand(&req);
     let world = PinchGrasp::new(PinchParams {
@@ -90,7 +80,7 @@ fn a_miss_no_mu_explains_is_not_trusted_and_mu_is_kept() {
     // with MuJoCo's torsional mismatch on a mixed slide (a trusted fit of 0.199 in a 0.17
     // world once threw the plate out of the pinch). The estimate keeps 0.16. (The same 5 mm
     // along the line is fitted, μ = 0.1636, and trusted.)
-    let req = section_ix_a();
+    let req = PlanRequest::section_ix_a();
     let (p, hand) = planned_hand(&req);
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     // the line of μ in (mm, mm, deg), and offsets at right angles to it
@@ -117,7 +107,7 @@ fn the_normal_force_moves_the_final_grasp_along_the_same_line_as_mu() {
     // forces) and ±5 % of μ move the final grasp along one line (measured cos 0.99999, the
     // spring's effect 0.90 of μ's: the plate's weight does not scale). One observed final
     // grasp fixes their product, not each: the estimator fits μ at the nominal normal force.
-    let p = plan(&section_ix_a()).unwrap();
+    let p = plan(&PlanRequest::section_ix_a()).unwrap();
     let s = &p.sensitivity;
     let span = |a: &[f64; 3], b: &[f64; 3]| {
         Vector3::new(

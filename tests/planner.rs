@@ -46,20 +46,17 @@ fn checked_plan(req: &PlanRequest) -> Plan {
                 i + 1,
                 s.t
             );
-            assert!(
-                s.joints.qd[i].abs() <= cfg.qd_max[i] * (1.0 + 1e-6),
-                "qd{} = {} at {}",
-                i + 1,
-                s.joints.qd[i],
-                s.t
-            );
-            assert!(
-                s.joints.qdd[i].abs() <= cfg.qdd_max[i] * (1.0 + 1e-6),
-                "qdd{} = {} at {}",
-                i + 1,
-                s.joints.qdd[i],
-                s.t
-            );
+            for (name, v, max) in [
+                ("qd", s.joints.qd[i], cfg.qd_max[i]),
+                ("qdd", s.joints.qdd[i], cfg.qdd_max[i]),
+            ] {
+                assert!(
+                    v.abs() <= max * (1.0 + 1e-6),
+                    "{name}{} = {v} at {}",
+                    i + 1,
+                    s.t
+                );
+            }
         }
         if s.phase != Phase::Slide {
             assert!(s.utilization.unwrap() <= 0.9 + 1e-6, "margin at {}", s.t);

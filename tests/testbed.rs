@@ -4,9 +4,7 @@
 //! plan's own μ-sensitivity explain.
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
-use slidegrasp::arm::ArmConfig;
-use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{Phase, PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{Phase, PlanRequest, plan};
 use slidegrasp::simulation::{
     ExecutionOptions, JointReference, KEYFRAME_Q, RefPoint, Testbed, TestbedParams, execute,
 };
@@ -176,13 +174,7 @@ fn sliding_friction_matches_mu_true_in_every_direction() {
 
 #[test]
 fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_explains() {
-    let req = PlanRequest {
-        r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
-        r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
-        params: PinchParams::default(),
-        arm: ArmConfig::default(),
-        options: PlannerOptions::default(),
-    };
+    let req = PlanRequest::section_ix_a();
     let p = plan(&req).unwrap();
     let reference = JointReference::from_plan(&p);
     let mut tb = Testbed::new(&TestbedParams::default()).unwrap();

@@ -125,6 +125,20 @@ pub struct PlanRequest {
     pub options: PlannerOptions,
 }
 
+impl PlanRequest {
+    /// The paper's §IX-A repositioning regrasp, `r_init = [−0.011 m, −0.022 m, 164°]` to
+    /// `r_goal = [0, 0, 180°]`, with Table I/II defaults (μ = 0.16).
+    pub fn section_ix_a() -> Self {
+        Self {
+            r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
+            r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
+            params: PinchParams::default(),
+            arm: ArmConfig::default(),
+            options: PlannerOptions::default(),
+        }
+    }
+}
+
 /// One output sample of a plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanSample {
@@ -1047,13 +1061,7 @@ mod tests {
 
     #[test]
     fn the_surrogate_matches_the_exact_evaluation_to_first_order() {
-        let req = PlanRequest {
-            r_init: Vector3::new(-0.011, -0.022, 164f64.to_radians()),
-            r_goal: Vector3::new(0.0, 0.0, 180f64.to_radians()),
-            params: PinchParams::default(),
-            arm: ArmConfig::default(),
-            options: PlannerOptions::default(),
-        };
+        let req = PlanRequest::section_ix_a();
         let x = plan(&req).unwrap().vars.to_vec();
         let model = PinchGrasp::new(req.params).unwrap();
         let profile = SlideProfile::new(&model, &req.r_init, &req.r_goal, 200).unwrap();
