@@ -671,20 +671,22 @@ impl Nlp for Problem<'_> {
         Ok(Box::new(move |x: &[f64]| {
             let vars = DesignVars::from_slice(x);
             let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
-            let mut phases = base.clone();
+            let mut phases = Vec::with_capacity(3);
             let mut q_ref = None;
             for (k, phase) in PHASES.into_iter().enumerate() {
-                let moved = (0..x.len()).any(|i| x[i] != x0[i] && depends(phase, i));
-                if moved {
-                    phases[k] = self.evaluate_phase(
+                let e = if (0..x.len()).any(|i| x[i] != x0[i] && depends(phase, i)) {
+                    self.evaluate_phase(
                         &traj,
                         phase,
                         q_ref,
                         false,
                         &mut Friction::Linearized(&lin[k], 0),
-                    )?;
-                }
-                q_ref = Some(phases[k].q_last);
+                    )?
+                } else {
+                    base[k].clone()
+                };
+                q_ref = Some(e.q_last);
+                phases.push(e);
             }
             let (f, c, _) = self.combine(&vars, &phases);
             Ok((f, c))
@@ -786,19 +788,15 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         },
         ..req.clone()
     });
-    let coarse_profile = match &coarse_req {
-        Some(r) => Some(SlideProfile::new(
-            &model,
-            &req.r_init,
-            &req.r_goal,
-            r.options.slide_intervals,
-        )?),
-        None => None,
-    };
-    let coarse = match (&coarse_req, &coarse_profile) {
-        (Some(r), Some(pr)) => Some(Problem::new(r, &model, pr, &arm)?),
-        _ => None,
-    };
+    let coarse_profile = coarse_req
+        .as_ref()
+        .map(|r| SlideProfile::new(&model, &req.r_init, &req.r_goal, r.options.slide_intervals))
+        .transpose()?;
+    let coarse = coarse_req
+        .as_ref()
+        .zip(coarse_profile.as_ref())
+        .map(|(r, pr)| Problem::new(r, &model, pr, &arm))
+        .transpose()?;
     let search = coarse.as_ref().unwrap_or(&problem);
     let p = &req.params;
     let sum_n = p.f_n1().abs() + p.f_n2();

@@ -75,23 +75,18 @@ pub fn estimate_mu(
         let model = PinchGrasp::new(PinchParams { mu, ..*params }).ok()?;
         simulate(&model, hand, r0, &opts).ok().map(|s| s.final_r_b)
     };
-    let misfit = |r: &Vector3<f64>, target: &Vector3<f64>| {
-        [
-            1e3 * (r.xy() - target.xy()).norm(),
-            wrap(r.z - target.z).to_degrees().abs(),
-        ]
+    // the signed misfit (Δx/1 mm, Δy/1 mm, Δθ/1°) of r against target, and its (mm, deg)
+    let signed = |r: &Vector3<f64>, target: &Vector3<f64>| {
+        Vector3::new(
+            1e3 * (r.x - target.x),
+            1e3 * (r.y - target.y),
+            wrap(r.z - target.z).to_degrees(),
+        )
     };
-    // e(μ): the signed misfit, whose squared norm the fit minimises
-    let residual_at = |mu: f64| -> Option<Vector3<f64>> {
-        final_at(mu).map(|r| {
-            Vector3::new(
-                1e3 * (r.x - r_obs.x),
-                1e3 * (r.y - r_obs.y),
-                wrap(r.z - r_obs.z).to_degrees(),
-            )
-        })
-    };
-    let observed = misfit(r_obs, r0);
+    let misfit = |e: &Vector3<f64>| [e.xy().norm(), e.z.abs()];
+    // e(μ): the model's misfit against the observation, whose squared norm the fit minimises
+    let residual_at = |mu: f64| final_at(mu).map(|r| signed(&r, r_obs));
+    let observed = misfit(&signed(r_obs, r0));
     if observed[0] < 0.2 && observed[1] < 0.2 {
         // no slip: the friction the planned motion needs to keep the plate stuck at r0
         let model = PinchGrasp::new(PinchParams {
@@ -110,9 +105,7 @@ pub fn estimate_mu(
         }
         let bound = mu_prev * worst;
         let mu = 1.25 * bound;
-        let residual = final_at(mu)
-            .map(|r| misfit(&r, r_obs))
-            .unwrap_or([f64::NAN; 2]);
+        let residual = residual_at(mu).map_or([f64::NAN; 2], |e| misfit(&e));
         return Ok(MuEstimate {
             mu,
             fit: mu,
@@ -187,9 +180,9 @@ pub fn estimate_mu(
             }
         }
     }
-    let residual = e_fit.map_or([f64::NAN; 2], |e| [e.xy().norm(), e.z.abs()]);
-    let deviation = misfit(r_obs, r_planned);
-    let miss = norm(&residual_at(mu_prev)).min(deviation[0].hypot(deviation[1]));
+    let residual = e_fit.map_or([f64::NAN; 2], |e| misfit(&e));
+    let deviation = signed(r_obs, r_planned).norm();
+    let miss = norm(&residual_at(mu_prev)).min(deviation);
     let trusted = residual[0].hypot(residual[1]) <= 0.5 * miss; // false for NaN
     Ok(MuEstimate {
         mu: if trusted { fit } else { mu_prev },
