@@ -477,11 +477,11 @@ fn solve_qp(
     for i in 0..n {
         let hi = radius.min(ub[i] - z[i]).max(0.0);
         let lo = (-radius).max(lb[i] - z[i]).min(0.0);
-        ai.push(2 * ma + i);
+        ai.push(2 * ma + 2 * i);
         aj.push(i);
         av.push(1.0);
         rhs.push(hi);
-        ai.push(2 * ma + n + i);
+        ai.push(2 * ma + 2 * i + 1);
         aj.push(i);
         av.push(-1.0);
         rhs.push(-lo);

@@ -1,0 +1,50 @@
+//! The SQP solves small problems with known answers: variable bounds hold exactly at the
+//! solution whatever their asymmetry, and a constrained optimum is met to the tolerances.
+use slidegrasp::Result;
+use slidegrasp::planning::sqp::{self, Nlp, SqpOptions, SqpStatus};
+
+/// `min (x₀ − 5)² + (x₁ + 5)² + (x₂ − 0.3)²` with `x₀ + x₂ ≤ 1` (`c = x₀ + x₂ − 1`).
+struct Pull;
+
+impl Nlp for Pull {
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
+        let f = (x[0] - 5.0).powi(2) + (x[1] + 5.0).powi(2) + (x[2] - 0.3).powi(2);
+        Ok((f, vec![x[0] + x[2] - 1.0]))
+    }
+}
+
+#[test]
+fn asymmetric_bounds_hold_at_the_solution() {
+    // the pull drives x₀ up to the constraint and x₁ down onto its lower bound
+    let lower = [0.0, -0.5, -2.0];
+    let upper = [2.0, 3.0, 1.0];
+    let rep = sqp::solve(
+        &Pull,
+        &[0.5, 1.0, 0.0],
+        &lower,
+        &upper,
+        &[1.0, 1.0, 1.0],
+        &SqpOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rep.status, SqpStatus::Converged, "{rep:?}");
+    for i in 0..3 {
+        assert!(
+            rep.x[i] >= lower[i] - 1e-9 && rep.x[i] <= upper[i] + 1e-9,
+            "x{i} = {} outside [{}, {}]",
+            rep.x[i],
+            lower[i],
+            upper[i]
+        );
+    }
+    // KKT by hand: x₁ = −0.5 (bound); on x₀ + x₂ = 1 the pull (5, 0.3) projects to
+    // x₀ = (5 − 0.3 + 1)/2 = 2.85, beyond its bound 2, so x₀ = 2 and x₂ = 1 − x₀ = −1
+    let expected = [2.0, -0.5, -1.0];
+    for i in 0..3 {
+        assert!(
+            (rep.x[i] - expected[i]).abs() < 1e-5,
+            "x = {:?}, expected {expected:?}",
+            rep.x
+        );
+    }
+}
