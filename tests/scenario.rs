@@ -63,7 +63,7 @@ fn the_papers_fixed_mu_loop_improves_but_does_not_converge() {
 
 #[test]
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
-    // Measured: 1.97 mm (0.06°), then 0.46 mm. MuJoCo's pads slide within 2 % of μ_true
+    // Measured: 2.53 mm (0.26°), then 0.06 mm. MuJoCo's pads slide within 2 % of μ_true
     // (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own
     // forward-model sensitivity): 2 % of μ is 4.2 mm for this plan.
     let s = scenario("matched.toml");

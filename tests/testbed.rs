@@ -183,8 +183,8 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
-    // error. Measured on the current plan: 1.97 mm against a bound of 4.2 mm, cos = +0.92 to
-    // ∂r/∂μ, i.e. as if μ were ~0.9 % *higher* for this mixed slide (MuJoCo's mixed slips
+    // error. Measured on the current plan: 2.53 mm against a bound of 4.2 mm, cos = +0.96 to
+    // ∂r/∂μ, i.e. as if μ were ~1.2 % *higher* for this mixed slide (MuJoCo's mixed slips
     // leave the LS model's direction by ~10°, see identify-ls), not lower as in translation.
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let d_xy = (d[0] * d[0] + d[1] * d[1]).sqrt();
@@ -326,5 +326,46 @@ fn the_patch_pad_model_is_an_independent_check() {
                 p.radial_error
             );
         }
+    }
+}
+
+#[test]
+fn the_hand_meets_the_planned_velocity_across_the_acceleration_jumps() {
+    // The plate is stuck until T₁ and, once sliding, keeps any velocity error the hand had
+    // then; so at the control tick after each acceleration jump (T₁, T₁+T₂) the joint
+    // velocities' tracking error must not change across it by the jump times the time since
+    // it (what a held q̈(t) leaves: up to the jump times a control period). A 1.9 mm
+    // correction, where that matters most (measured with q̈(t) held: the error stepped by
+    // 0.17 rad/s across T₁, and the plate slid 1.4 mm too far).
+    let req = PlanRequest {
+        r_init: Vector3::new(0.01309, 0.00004, 180.02f64.to_radians()),
+        r_goal: Vector3::new(0.015, 0.0, std::f64::consts::PI),
+        params: slidegrasp::pinch::PinchParams {
+            mu: 0.1517,
+            ..Default::default()
+        },
+        ..PlanRequest::section_ix_a()
+    };
+    let p = plan(&req).unwrap();
+    let reference = JointReference::from_plan(&p);
+    let mut tb = Testbed::new(&TestbedParams {
+        mu_true: 0.15,
+        ..TestbedParams::default()
+    })
+    .unwrap();
+    let rep = execute(&mut tb, &reference, &ExecutionOptions::default()).unwrap();
+    for knot in [p.vars.t1, p.vars.t1 + p.vars.t2] {
+        let before = p.samples.iter().rev().find(|s| s.t < knot).unwrap();
+        let after = p.samples.iter().find(|s| s.t > knot).unwrap();
+        let jump = (after.joints.qdd - before.joints.qdd).amax();
+        let period = 1.0 / ExecutionOptions::default().control_rate;
+        let error =
+            |s: &slidegrasp::simulation::SimSample| Vector3::from(s.qd) - reference.at(s.t).qd;
+        let k = rep.samples.iter().position(|s| s.t > knot + 1e-9).unwrap();
+        let step = (error(&rep.samples[k]) - error(&rep.samples[k - 1])).amax();
+        assert!(
+            step <= 0.1 * jump * period,
+            "joint speed error changed by {step} rad/s across the jump of {jump} rad/s^2 at {knot}"
+        );
     }
 }

@@ -397,10 +397,17 @@ pub fn execute_from(
     for k in -n_settle..=(n_motion + n_hold) {
         let t = k as f64 * tick;
         let rp = reference.at(t.clamp(0.0, total));
-        let (qd_d, qdd_d) = if t < 0.0 || t > total {
+        let (qd_d, qdd_d) = if t < 0.0 || t >= total {
             (Vector3::zeros(), Vector3::zeros())
         } else {
-            (rp.qd, rp.qdd)
+            // The feed-forward is held for a tick, so it is the tick's mean acceleration: the
+            // planned velocity is then met at the next tick even where the planned
+            // acceleration jumps inside the tick (at T₁ and T₁+T₂). The plate is still stuck
+            // just before T₁ and keeps, once sliding, any velocity error the hand had then:
+            // holding q̈(t) instead left ~Δq̈·tick of it (1.5 mm of extra slide on a 2 mm
+            // correction).
+            let t_next = (t + tick).min(total);
+            (rp.qd, (reference.at(t_next).qd - rp.qd) / (t_next - t))
         };
         testbed.control(&rp.q, &qd_d, &qdd_d, opts.kp, opts.kd);
         let (top, bottom) = testbed.pad_normal_forces();
