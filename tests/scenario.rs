@@ -6,7 +6,7 @@
 use std::process::Command;
 
 use slidegrasp::planning::plan;
-use slidegrasp::scenario::{Scenario, Verdict, run};
+use slidegrasp::scenario::{Scenario, run};
 
 fn scenario(file: &str) -> Scenario {
     let path = format!("{}/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
@@ -45,20 +45,35 @@ fn repos_undershoot_converges_too() {
 }
 
 #[test]
-fn the_papers_fixed_mu_loop_improves_but_does_not_converge() {
-    // measured: 14.5 mm, then ±4.4 mm alternating: a plan at 0.16 in a 0.15 world overshoots
-    // every time by about the same fraction of its (shrinking, then steady) slide
-    let r = run(&scenario("repos-none.toml"), &mut ()).unwrap();
-    assert!(!r.success);
-    assert_eq!(r.verdict, Verdict::OutsideTolerance);
-    assert_eq!(r.iterations.len(), 3);
+fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_mu_error() {
+    // A plan at 0.16 in a 0.15 world misses by what the plan's own ∂r/∂μ predicts for the
+    // friction error; after that each correction misses by the same error's share of its
+    // smaller slide, plus MuJoCo's millimetre-level scatter — whether that ends within 1 mm
+    // in 3 iterations is not robust (measured: 12.17 -> 1.43 -> 3.39 mm, and with a different
+    // SQP merit 10.27 -> 0.59 mm), so it is reported, not asserted.
+    let s = scenario("repos-none.toml");
+    let r = run(&s, &mut ()).unwrap();
     assert!(
         r.iterations
             .iter()
             .all(|i| i.mu_plan == 0.16 && i.mu_estimate == 0.16)
     );
-    assert!(r.iterations[1].error[0] < r.iterations[0].error[0]);
-    assert!(r.final_error_mm > 1.0);
+    // the first miss: the plan's μ-sensitivity times MuJoCo's friction error (μ_eff within
+    // 2 % of μ_true = 0.15, tests/testbed.rs), to first order; the response is curved (μ ∓ 5 %
+    // gives 11.1 / 8.9 mm against 10.0 mm linearized), hence ±20 %. Measured: 10.27 mm in
+    // 8.7 .. 16.2 mm.
+    let p = plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
+    let d = p.sensitivity.d_r_final_d_mu.unwrap();
+    let per_mu_mm = 1e3 * d[0].hypot(d[1]);
+    let (lo, hi) = (s.mu_plan - 1.02 * s.mu_true, s.mu_plan - 0.98 * s.mu_true);
+    let first = r.iterations[0].error[0];
+    assert!(
+        first >= 0.8 * per_mu_mm * lo && first <= 1.2 * per_mu_mm * hi,
+        "first miss {first} mm vs the linearized {} .. {} mm",
+        per_mu_mm * lo,
+        per_mu_mm * hi
+    );
+    assert!(r.iterations[1].error[0] < 0.5 * first);
 }
 
 #[test]

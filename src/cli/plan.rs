@@ -12,7 +12,6 @@ use crate::error::Error;
 use crate::pinch::PinchParams;
 use crate::planning::{
     ForwardCheck, Objective, Plan, PlanRequest, PlannerOptions, max_feasible_mu, plan,
-    sqp::SqpOptions,
 };
 
 /// Arguments of `plan`.
@@ -43,10 +42,6 @@ pub struct PlanArgs {
     /// Overwrite `--out` if it exists.
     #[arg(long)]
     pub force: bool,
-    /// SQP with the Maratos guard (merit blind below half the feasibility tolerance,
-    /// second-order corrections in the rejected step's region): markedly shorter plans.
-    #[arg(long = "maratos-guard")]
-    pub maratos_guard: bool,
     /// Also find the largest μ for which this regrasp is feasible (bisection on [--mu, 1]).
     #[arg(long = "max-mu")]
     pub max_mu: bool,
@@ -149,10 +144,6 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
             objective: args.objective,
             margin: args.margin,
             rate: args.rate,
-            sqp: SqpOptions {
-                maratos_guard: args.maratos_guard,
-                ..SqpOptions::default()
-            },
             ..PlannerOptions::default()
         },
     };

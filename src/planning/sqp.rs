@@ -5,11 +5,16 @@
 //! inner solves by their linearization), solves the elastic QP
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
-//! `f + ρ Σ max(0, cⱼ)`; a rejected step gets a second-order correction
-//! ([`SqpOptions::maratos_guard`] strengthens both against the Maratos effect). B is a
-//! damped-BFGS approximation of the Lagrangian Hessian. The elastic slack `t` keeps an
-//! infeasible linearisation solvable, so a problem without a feasible point ends with its
-//! least violation and the constraint that binds, not a stall.
+//! `f + ν Σ max(0, cⱼ)`; a rejected step gets a second-order correction. The merit's weight
+//! ν tracks the QP's multipliers (ν ≥ 2 max λⱼ, and ρ while the elastic slack is in use); a
+//! fixed large ν (we had ν ≥ ρ = 100) turns the second-order violation a step along curved
+//! active constraints makes into a loss that caps the trust region (the Maratos effect): the
+//! §IX-A search crawled at steps of ~1e-4 and ended at T_total 0.478 s, not 0.393 s. B is a damped-BFGS
+//! approximation of the Lagrangian Hessian. The elastic slack `t` keeps an infeasible
+//! linearisation solvable, so a problem without a feasible point ends with its least
+//! violation and the constraint that binds, not a stall. Since the iterates ride the active
+//! constraints at about the feasibility tolerance, the answer is the feasible iterate of
+//! least objective (if any), not merely the last.
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clarabel::algebra::CscMatrix;
@@ -56,11 +61,6 @@ pub struct SqpOptions {
     pub abandon_after: usize,
     /// See `abandon_after`.
     pub abandon_violation: f64,
-    /// Guard against the Maratos effect: the merit ignores violations below half the
-    /// feasibility tolerance, and a second-order correction is tried in the region of the
-    /// rejected step and, if taken, judged on its own merit ratio. Off by default: it finds
-    /// markedly shorter plans, but the closed loop did worse on them (see the README).
-    pub maratos_guard: bool,
 }
 
 impl Default for SqpOptions {
@@ -74,7 +74,6 @@ impl Default for SqpOptions {
             initial_radius: 0.25,
             abandon_after: 40,
             abandon_violation: 0.05,
-            maratos_guard: false,
         }
     }
 }
@@ -120,15 +119,16 @@ fn violation(c: &DVector<f64>) -> f64 {
     c.iter().fold(0.0f64, |m, &v| m.max(v))
 }
 
-/// `Σ max(0, cⱼ − τ)`: the merit's violation (τ > 0 with the Maratos guard).
-fn l1_violation(c: &DVector<f64>, tau: f64) -> f64 {
-    c.iter().map(|&v| (v - tau).max(0.0)).sum()
+/// `Σ max(0, cⱼ)`: the merit's violation.
+fn l1_violation(c: &DVector<f64>) -> f64 {
+    c.iter().map(|&v| v.max(0.0)).sum()
 }
 
 /// The trust region after a step of ∞-norm `step_norm` with actual/predicted merit decrease
-/// `ratio`: doubled (to 4 at most) for a good step at the boundary, halved for a poor one.
+/// `ratio`: doubled (to 4 at most) for a step at the boundary that earned half its predicted
+/// decrease, halved for a poor one.
 fn next_radius(radius: f64, ratio: f64, step_norm: f64) -> f64 {
-    if ratio > 0.75 && step_norm > 0.9 * radius {
+    if ratio > 0.5 && step_norm > 0.9 * radius {
         (2.0 * radius).min(4.0)
     } else if ratio < 0.25 {
         0.5 * step_norm.max(1e-12)
@@ -176,17 +176,15 @@ pub fn solve(
     };
     let mut b = DMatrix::<f64>::identity(n, n);
     let mut rho = 100.0f64;
-    let mut merit_rho = rho;
+    let mut merit_rho = 0.0f64;
     let mut radius = opts.initial_radius;
     let mut iterations = 0;
     let mut status = SqpStatus::MaxIterations;
     let mut history: Vec<f64> = Vec::new();
+    // the feasible point of least objective seen: the iterates ride the constraints at about
+    // the tolerance, so the last one may end just outside it
+    let mut best_feasible: Option<Point> = None;
     let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
-    let tau = if opts.maratos_guard {
-        0.5 * opts.feasibility_tol
-    } else {
-        0.0
-    };
     // gradient and Jacobian at the current point: forward differences of the problem's
     // surrogate there (each difference quotient counts as an evaluation)
     let derivs = |p: &Point| -> Result<(DVector<f64>, DMatrix<f64>)> {
@@ -257,20 +255,23 @@ pub fn solve(
         for (k, &j) in active.iter().enumerate() {
             lam_new[j] = qp.multipliers[k];
         }
-        // ℓ₁ penalty: the merit's weight must exceed the multipliers; the QP's own weight rises
-        // only when its elastic slack stays in use (the linearisation is infeasible in the box).
+        // ℓ₁ penalty: the merit's weight ν must exceed the multipliers; the QP's own weight ρ
+        // rises only when its elastic slack stays in use (the linearisation is infeasible in
+        // the box), and ν with it then.
         let lam_max = lam_new.amax();
         if merit_rho < 1.1 * lam_max {
             merit_rho = 2.0 * lam_max;
         }
-        if qp.slack > 1e-9 && rho < 1e6 {
-            rho *= 3.0;
+        if qp.slack > 1e-9 {
+            if rho < 1e6 {
+                rho *= 3.0;
+            }
+            merit_rho = merit_rho.max(rho);
         }
-        merit_rho = merit_rho.max(rho);
         let model_viol: f64 = (0..m)
-            .map(|j| (cur.c[j] + jac.row(j).dot(&p.transpose()) - tau).max(0.0))
+            .map(|j| (cur.c[j] + jac.row(j).dot(&p.transpose())).max(0.0))
             .sum();
-        let pred = merit_rho * l1_violation(&cur.c, tau)
+        let pred = merit_rho * l1_violation(&cur.c)
             - (g.dot(&p) + 0.5 * p.dot(&(&b * &p)) + merit_rho * model_viol);
         let step_norm = p.amax();
         let feasible = violation(&cur.c) <= opts.feasibility_tol;
@@ -296,11 +297,11 @@ pub fn solve(
             }
             continue;
         }
-        let merit_cur = cur.f + merit_rho * l1_violation(&cur.c, tau);
+        let merit_cur = cur.f + merit_rho * l1_violation(&cur.c);
         let z_new = &cur.z + &p;
         let accepted = match eval(&z_new) {
             Ok((f_new, c_new)) => {
-                let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new, tau));
+                let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new));
                 let ratio = ared / pred.max(1e-300);
                 if trace {
                     eprintln!("    ratio = {ratio:.3} pred = {pred:.3e} ared = {ared:.3e}");
@@ -318,37 +319,24 @@ pub fn solve(
                 } else {
                     // Second-order correction (against the Maratos effect): re-solve the QP
                     // with the linearisation shifted by the curvature seen along p, in the
-                    // shrunk region (or, with the guard, in the same one).
-                    let shrunk = next_radius(radius, ratio, step_norm);
-                    if !opts.maratos_guard {
-                        radius = shrunk;
-                    }
+                    // shrunk region.
+                    radius = next_radius(radius, ratio, step_norm);
                     let c_soc = &c_new - &jac * &p;
-                    let soc =
-                        solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
-                            .ok()
-                            .and_then(|qp2| {
-                                let z2 = &cur.z + &qp2.step;
-                                let (f2, c2) = eval(&z2).ok()?;
-                                let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2, tau));
-                                let ratio2 = ared2 / pred.max(1e-300);
-                                (ratio2 > 0.05).then_some((
-                                    Point {
-                                        z: z2,
-                                        f: f2,
-                                        c: c2,
-                                    },
-                                    qp2.step,
-                                    ratio2,
-                                ))
-                            });
-                    if opts.maratos_guard {
-                        radius = match &soc {
-                            Some((_, _, ratio2)) => next_radius(radius, *ratio2, step_norm),
-                            None => shrunk,
-                        };
-                    }
-                    soc.map(|(next, step, _)| (next, step))
+                    solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
+                        .ok()
+                        .and_then(|qp2| {
+                            let z2 = &cur.z + &qp2.step;
+                            let (f2, c2) = eval(&z2).ok()?;
+                            let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
+                            (ared2 / pred.max(1e-300) > 0.05).then_some((
+                                Point {
+                                    z: z2,
+                                    f: f2,
+                                    c: c2,
+                                },
+                                qp2.step,
+                            ))
+                        })
                 }
             }
             Err(_) => {
@@ -377,6 +365,14 @@ pub fn solve(
                 }
             }
             cur = next;
+            let best_f = best_feasible.as_ref().map_or(f64::INFINITY, |b| b.f);
+            if violation(&cur.c) <= opts.feasibility_tol && cur.f < best_f {
+                best_feasible = Some(Point {
+                    z: cur.z.clone(),
+                    f: cur.f,
+                    c: cur.c.clone(),
+                });
+            }
             g = g_new;
             jac = jac_new;
             // feasible and the objective has stopped moving over five accepted steps
@@ -398,6 +394,11 @@ pub fn solve(
             };
             break;
         }
+    }
+    if let Some(b) = best_feasible
+        && (violation(&cur.c) > opts.feasibility_tol || b.f < cur.f)
+    {
+        cur = b;
     }
     let binding = (0..m)
         .max_by(|&a, &b| cur.c[a].total_cmp(&cur.c[b]))
@@ -451,7 +452,7 @@ fn solve_qp(
     let p_mat = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
     let mut q = g.iter().copied().collect::<Vec<_>>();
     q.extend(std::iter::repeat_n(rho, ma));
-    // rows: Jp − t ≤ −c (ma), −t ≤ 0 (ma), p ≤ hi (n), −p ≤ −lo (n)
+    // rows: Jp − t ≤ −c (ma), −t ≤ 0 (ma), then per variable p ≤ hi, −p ≤ −lo (2n)
     let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
     let mut rhs = Vec::with_capacity(2 * ma + 2 * n);
     for (k, &j) in active.iter().enumerate() {
