@@ -11,7 +11,7 @@
 //! planned motion (the executed one tracked it to a fraction of a millimetre, and its sampled
 //! accelerations are too noisy for this), `μ* = μ · max_t s(w(t))` since the utilization
 //! scales as 1/μ; the estimate is then raised 25 % past that bound. A fit that leaves more
-//! than half of the miss unexplained is not trusted and μ is kept (see [`MuEstimate`]).
+//! than a quarter of the miss unexplained is not trusted and μ is kept (see [`MuEstimate`]).
 //!
 //! The normal force is not estimated: sliding friction is μ times the pad pressures, and a
 //! change of the spring force moves the final grasp along the very line a change of μ does
@@ -34,11 +34,14 @@ pub struct MuEstimate {
     pub mu: f64,
     /// The best-fitting μ (or 1.25 μ* without slip).
     pub fit: f64,
-    /// Whether the fit explains at least half of the deviation: the cost of the residual is at
-    /// most half of both the observed miss of the plan (`r_obs` against `r_planned`) and the
-    /// model's miss at the previous μ under the executed motion. A fit that does not is a
-    /// model mismatch μ cannot absorb (e.g. torsional friction), and raising μ on it risks a
-    /// plan that needs more friction than the world has, so μ is kept.
+    /// Whether the fit explains at least three quarters of the deviation: the cost of the
+    /// residual is at most a quarter of both the observed miss of the plan (`r_obs` against
+    /// `r_planned`) and the model's miss at the previous μ under the executed motion. A fit
+    /// that does not is a model mismatch μ cannot absorb (e.g. torsional friction), and
+    /// raising μ on it risks a plan that needs more friction than the world has, so μ is kept.
+    /// Measured over the scenarios: fits that led the loop to the goal left ≤ 20 % of the
+    /// miss; rotation.toml's first fit left 43 % (11.6 mm / 9.5° miss) at μ = 0.245 in a 0.17
+    /// world, and the next plan was infeasible at that μ.
     pub trusted: bool,
     /// When no slip was seen: the lower bound μ* (and `mu` = 1.25 μ*).
     pub lower_bound: Option<f64>,
@@ -183,7 +186,7 @@ pub fn estimate_mu(
     let residual = e_fit.map_or([f64::NAN; 2], |e| misfit(&e));
     let deviation = signed(r_obs, r_planned).norm();
     let miss = norm(&residual_at(mu_prev)).min(deviation);
-    let trusted = residual[0].hypot(residual[1]) <= 0.5 * miss; // false for NaN
+    let trusted = residual[0].hypot(residual[1]) <= 0.25 * miss; // false for NaN
     Ok(MuEstimate {
         mu: if trusted { fit } else { mu_prev },
         fit,
