@@ -70,9 +70,13 @@ impl HandTrajectory for PiecewiseConstantAccel {
     }
 }
 
-/// A hand motion known at sample times (e.g. measured in an execution): the cubic Hermite
-/// interpolant of the sampled poses and twists, with its own (consistent) derivatives; each
-/// sample interval is a piece. The samples' accelerations are not used.
+/// A hand motion known at sample times (e.g. measured in an execution): in each sample
+/// interval (a piece) the constant acceleration that takes the sampled twist to the next one,
+/// from the sampled pose (which it meets at the next sample to O(h³ · jerk)). A cubic Hermite
+/// interpolant of poses and twists overshoots in acceleration where the motion's acceleration
+/// jumps (T₁, T₁+T₂); near the friction limit that started spurious slips (3-4 stick/slip
+/// events instead of 1 on the §IX-A plan) and made the final grasp jitter by ~0.1 mm in μ.
+/// The samples' accelerations are not used.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampledHand {
     t: Vec<f64>,
@@ -101,25 +105,12 @@ impl HandTrajectory for SampledHand {
     fn state(&self, piece: usize, t: f64) -> HandState {
         let k = piece.min(self.t.len() - 2);
         let (a, b) = (&self.states[k], &self.states[k + 1]);
-        let h = self.t[k + 1] - self.t[k];
-        let u = (t - self.t[k]) / h;
-        let (u2, u3) = (u * u, u * u * u);
-        let (v0, v1) = (a.qd * h, b.qd * h);
+        let acc = (b.qd - a.qd) / (self.t[k + 1] - self.t[k]);
+        let tau = t - self.t[k];
         HandState {
-            q: a.q * (2.0 * u3 - 3.0 * u2 + 1.0)
-                + v0 * (u3 - 2.0 * u2 + u)
-                + b.q * (-2.0 * u3 + 3.0 * u2)
-                + v1 * (u3 - u2),
-            qd: (a.q * (6.0 * u2 - 6.0 * u)
-                + v0 * (3.0 * u2 - 4.0 * u + 1.0)
-                + b.q * (-6.0 * u2 + 6.0 * u)
-                + v1 * (3.0 * u2 - 2.0 * u))
-                / h,
-            qdd: (a.q * (12.0 * u - 6.0)
-                + v0 * (6.0 * u - 4.0)
-                + b.q * (6.0 - 12.0 * u)
-                + v1 * (6.0 * u - 2.0))
-                / (h * h),
+            q: a.q + a.qd * tau + acc * (0.5 * tau * tau),
+            qd: a.qd + acc * tau,
+            qdd: acc,
         }
     }
 }
