@@ -1,4 +1,5 @@
-//! §VII/§IX-A: the planner finds the paper's repositioning regrasp; the plan keeps Table I's
+//! §VII/§IX-A: the planner finds the paper's repositioning regrasp and the three other benchmark
+//! regrasps (a pure rotation at a lower μ, where it exists); each plan keeps Table I's
 //! limits on the dense 500 Hz trajectory and the friction margin in its sticking phases, passes
 //! an independent forward check, is deterministic, and unreachable goals are errors naming the
 //! binding constraint; the coarse-to-fine search's plans keep every check at the full sampling
@@ -25,6 +26,9 @@ fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
 const REPOS: ([f64; 3], [f64; 3]) = ([-0.011, -0.022, 164.0], [0.0, 0.0, 180.0]);
 const TRANSLATION: ([f64; 3], [f64; 3]) = ([0.0, 0.0, 180.0], [0.015, 0.0, 180.0]);
 const MIXED: ([f64; 3], [f64; 3]) = ([0.01, 0.005, 170.0], [-0.005, 0.01, 185.0]);
+const ROTATION: ([f64; 3], [f64; 3]) = ([0.0, 0.0, 180.0], [0.0, 0.0, 200.0]);
+/// The pure 20° rotation plans at this μ, not at 0.16 (see `unreachable_goals_…`).
+const ROTATION_MU: f64 = 0.08;
 
 /// Plans `req` and checks the plan: limits on the dense samples, margin, goal, forward check.
 fn checked_plan(req: &PlanRequest) -> Plan {
@@ -71,11 +75,11 @@ fn checked_plan(req: &PlanRequest) -> Plan {
         "{:?}",
         p.forward
     );
-    // the world at ±5 % μ misses by millimetres: report, and check its sign of effect
+    // the world at ±5 % μ misses by millimetres or degrees
     let minus = p.sensitivity.mu_minus.as_ref().unwrap();
     let plus = p.sensitivity.mu_plus.as_ref().unwrap();
     assert!(
-        minus.error_mm > 1.0 && plus.error_mm > 1.0,
+        minus.error_mm.max(minus.error_deg) > 1.0 && plus.error_mm.max(plus.error_deg) > 1.0,
         "{minus:?} {plus:?}"
     );
     p
@@ -86,6 +90,7 @@ fn section_ix_a_plans_within_limits_and_passes_its_forward_check() {
     for (init, goal) in [REPOS, TRANSLATION, MIXED] {
         checked_plan(&request(init, goal, 0.16));
     }
+    checked_plan(&request(ROTATION.0, ROTATION.1, ROTATION_MU));
 }
 
 #[test]
@@ -142,6 +147,15 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
                     || binding.contains("reach"),
                 "{binding}"
             );
+        }
+        other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
+    }
+    // a pure 20° rotation at μ = 0.16: the plate spins against the full torsional friction
+    // (~42 rad/s²) and the hand, turning about the pad, swings the wrist; WAM joint 6 runs out
+    // of range or acceleration (the μ = 0.08 case above plans)
+    match plan(&request(ROTATION.0, ROTATION.1, 0.16)) {
+        Err(Error::Infeasible { binding, .. }) => {
+            assert!(binding.contains("WAM joint 6"), "{binding}")
         }
         other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
     }
