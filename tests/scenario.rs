@@ -78,9 +78,9 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
 
 #[test]
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
-    // Measured: 2.53 mm (0.26°), then 0.06 mm. MuJoCo's pads slide within 2 % of μ_true
+    // Measured: 3.35 mm (0.85°), then 0.56 mm. MuJoCo's pads slide within 2 % of μ_true
     // (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own
-    // forward-model sensitivity): 2 % of μ is 4.2 mm for this plan.
+    // forward-model sensitivity): 2 % of μ is 4.0 mm for this plan.
     let s = scenario("matched.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(r.success && r.iterations.len() <= 3, "{r:#?}");
