@@ -9,12 +9,12 @@
 //! ν tracks the QP's multipliers (ν ≥ 2 max λⱼ, and ρ while the elastic slack is in use); a
 //! fixed large ν (we had ν ≥ ρ = 100) turns the second-order violation a step along curved
 //! active constraints makes into a loss that caps the trust region (the Maratos effect): the
-//! §IX-A search crawled at steps of ~1e-4 and ended at T_total 0.478 s, not 0.393 s. B is a damped-BFGS
-//! approximation of the Lagrangian Hessian. The elastic slack `t` keeps an infeasible
-//! linearisation solvable, so a problem without a feasible point ends with its least
-//! violation and the constraint that binds, not a stall. Since the iterates ride the active
-//! constraints at about the feasibility tolerance, the answer is the feasible iterate of
-//! least objective (if any), not merely the last.
+//! §IX-A search crawled at steps of ~1e-4 and ended at T_total 0.478 s, not 0.393 s. B is a
+//! damped-BFGS approximation of the Lagrangian Hessian. The elastic slack `t` keeps an
+//! infeasible linearisation solvable, so a problem without a feasible point ends with its
+//! least violation and the constraint that binds, not a stall. Since the iterates ride the
+//! active constraints at about the feasibility tolerance, the answer is the feasible iterate
+//! of least objective (if any), not merely the last.
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clarabel::algebra::CscMatrix;

@@ -404,8 +404,8 @@ pub fn execute_from(
             // planned velocity is then met at the next tick even where the planned
             // acceleration jumps inside the tick (at T₁ and T₁+T₂). The plate is still stuck
             // just before T₁ and keeps, once sliding, any velocity error the hand had then:
-            // holding q̈(t) instead left ~Δq̈·tick of it (1.5 mm of extra slide on a 2 mm
-            // correction).
+            // holding q̈(t) instead left up to Δq̈·tick of it (1.4 mm of extra slide on a
+            // 1.9 mm correction).
             let t_next = (t + tick).min(total);
             (rp.qd, (reference.at(t_next).qd - rp.qd) / (t_next - t))
         };
