@@ -34,5 +34,5 @@ mod wrench;
 
 pub use ellipsoid::EllipsoidLs;
 pub use grasp::{Contact, GraspLimitSurface, Utilization, UtilizationMethod};
-pub(crate) use socp::solve_conic;
+pub(crate) use socp::{Accuracy, solve_conic};
 pub use wrench::{transform_wrench_to_body, wrench_map};

@@ -46,8 +46,20 @@ impl Triplets {
     }
 }
 
-/// Solves `min ½xᵀPx + qᵀx` s.t. `b − Ax ∈ cones` with clarabel's defaults; `accept_almost`
-/// also takes its reduced-accuracy status. The error names `solver` and the status.
+/// How accurate a conic solve must be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Accuracy {
+    /// clarabel's `Solved` only.
+    Full,
+    /// `AlmostSolved` too (its reduced tolerances), for answers the caller polishes.
+    Almost,
+    /// `AlmostSolved` too and no iterative refinement of the KKT solves: an SQP subproblem,
+    /// whose step the merit test judges (a third less time per QP, measured).
+    Subproblem,
+}
+
+/// Solves `min ½xᵀPx + qᵀx` s.t. `b − Ax ∈ cones` with clarabel's defaults, to `accuracy`.
+/// The error names `solver` and the status.
 pub(crate) fn solve_conic(
     p: &CscMatrix<f64>,
     q: &[f64],
@@ -55,11 +67,12 @@ pub(crate) fn solve_conic(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
     solver: &'static str,
-    accept_almost: bool,
+    accuracy: Accuracy,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let fail = |status: String| Error::SolverFailed { solver, status };
     let settings = DefaultSettings {
         verbose: false,
+        iterative_refinement_enable: accuracy != Accuracy::Subproblem,
         ..DefaultSettings::default()
     };
     let mut s =
@@ -67,7 +80,7 @@ pub(crate) fn solve_conic(
     s.solve();
     let sol = &s.solution;
     let ok = sol.status == SolverStatus::Solved
-        || (accept_almost && sol.status == SolverStatus::AlmostSolved);
+        || (accuracy != Accuracy::Full && sol.status == SolverStatus::AlmostSolved);
     if !ok {
         return Err(fail(format!("{:?}", sol.status)));
     }
@@ -121,7 +134,7 @@ pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Res
         &b,
         &cones,
         "clarabel (friction-utilization SOCP)",
-        false,
+        Accuracy::Full,
     )?;
     Ok(Utilization {
         s: x[0],
@@ -167,7 +180,7 @@ pub(super) fn project_socp(
         &b,
         &cones,
         "clarabel (slip-onset projection SOCP)",
-        true,
+        Accuracy::Almost,
     )?;
     Ok(gls
         .contacts()

@@ -193,8 +193,8 @@ pub struct Plan {
     pub request: PlanRequest,
     /// The design variables found.
     pub vars: DesignVars,
-    /// SQP status: `converged` or `max-iterations` (a returned plan is always feasible and
-    /// passed its forward check).
+    /// SQP status: `converged`, `stalled` or `max-iterations` (a returned plan is always
+    /// feasible and passed its forward check).
     pub status: SqpStatus,
     /// SQP iterations of the successful start (of the search, coarse or not).
     pub iterations: usize,

@@ -61,6 +61,11 @@ pub struct SqpOptions {
     pub abandon_after: usize,
     /// See `abandon_after`.
     pub abandon_violation: f64,
+    /// Stop, [`SqpStatus::Stalled`], once feasible and the objective has fallen by at most
+    /// this fraction over the last ten accepted steps (0: never). Along curved active
+    /// constraints the SQP creeps: on §IX-A the coarse search stops at iteration 124 of 150,
+    /// and the refined plan is 0.392 s long against 0.393 s without the stop.
+    pub stall_tol: f64,
 }
 
 impl Default for SqpOptions {
@@ -74,6 +79,7 @@ impl Default for SqpOptions {
             initial_radius: 0.25,
             abandon_after: 40,
             abandon_violation: 0.05,
+            stall_tol: 2e-3,
         }
     }
 }
@@ -88,6 +94,8 @@ pub enum SqpStatus {
     Infeasible,
     /// Ran out of iterations.
     MaxIterations,
+    /// Feasible, and the objective had stopped falling by more than `stall_tol`.
+    Stalled,
 }
 
 /// The SQP's answer.
@@ -383,6 +391,10 @@ pub fn solve(
                     status = SqpStatus::Converged;
                     break;
                 }
+                if k > 10 && history[k - 11] - cur.f <= opts.stall_tol * cur.f.abs() {
+                    status = SqpStatus::Stalled;
+                    break;
+                }
             } else {
                 history.clear();
             }
@@ -489,7 +501,7 @@ fn solve_qp(
     }
     let a_mat = CscMatrix::new_from_triplets(2 * ma + 2 * n, nv, ai, aj, av);
     let cones = [SupportedConeT::NonnegativeConeT(2 * ma + 2 * n)];
-    // AlmostSolved is fine for a subproblem: the merit test judges the step
+    // a subproblem's step is judged by the merit test, not by its own accuracy
     let (x, z) = crate::friction::solve_conic(
         &p_mat,
         &q,
@@ -497,7 +509,7 @@ fn solve_qp(
         &rhs,
         &cones,
         "clarabel (SQP subproblem)",
-        true,
+        crate::friction::Accuracy::Subproblem,
     )?;
     Ok(QpSolution {
         step: DVector::from_iterator(n, x[..n].iter().copied()),
