@@ -113,7 +113,8 @@ fn planning_is_deterministic() {
 #[test]
 fn the_coarse_to_fine_search_keeps_every_check_at_full_density() {
     // Both searches end at local optima, not necessarily the same: measured T_total coarse vs
-    // full 0.393 vs 0.452 s (§IX-A), 0.245 vs 0.212 s (translation), 1.196 vs 1.248 s (mixed).
+    // full 0.393 vs 0.452 s (§IX-A), 0.245 vs 0.212 s (translation), 1.196 vs 1.248 s (mixed),
+    // before the stall stop.
     for (init, goal) in [REPOS, TRANSLATION] {
         let req = request(init, goal, 0.16);
         let fast = checked_plan(&req);
