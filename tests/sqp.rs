@@ -1,5 +1,6 @@
 //! The SQP solves small problems with known answers: variable bounds hold exactly at the
-//! solution whatever their asymmetry, and a constrained optimum is met to the tolerances.
+//! solution whatever their asymmetry, a constrained optimum is met to the tolerances, and a
+//! feasible run stops as stalled exactly when its progress falls below the stall tolerance.
 use slidegrasp::Result;
 use slidegrasp::planning::sqp::{self, Nlp, SqpOptions, SqpStatus};
 
@@ -47,4 +48,44 @@ fn asymmetric_bounds_hold_at_the_solution() {
             rep.x
         );
     }
+}
+
+/// `min x₀ + x₁` from far away, with no constraint active: each step moves at most the trust
+/// region's cap (4 in scaled units), a small fraction of the objective.
+struct Creep;
+
+impl Nlp for Creep {
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
+        Ok((x[0] + x[1], vec![-1.0]))
+    }
+}
+
+#[test]
+fn a_creeping_objective_stalls_when_its_progress_is_below_the_tolerance() {
+    let run = |stall_tol: f64| {
+        sqp::solve(
+            &Creep,
+            &[1e4, 1e4],
+            &[0.0, 0.0],
+            &[2e4, 2e4],
+            &[1.0, 1.0],
+            &SqpOptions {
+                stall_tol,
+                max_iterations: 60,
+                ..SqpOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    // ten steps of at most 8 in f lower it by at most 80 of 2e4 (0.4 %)
+    let stalled = run(1e-2);
+    assert_eq!(stalled.status, SqpStatus::Stalled, "{stalled:?}");
+    assert!(stalled.iterations <= 20, "{stalled:?}");
+    let kept_going = run(1e-3);
+    assert_eq!(
+        kept_going.status,
+        SqpStatus::MaxIterations,
+        "{kept_going:?}"
+    );
+    assert!(kept_going.objective < stalled.objective);
 }
