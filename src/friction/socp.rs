@@ -54,7 +54,7 @@ pub(crate) enum Accuracy {
     /// `AlmostSolved` too (its reduced tolerances), for answers the caller polishes.
     Almost,
     /// `AlmostSolved` too and no iterative refinement of the KKT solves: an SQP subproblem,
-    /// whose step the merit test judges (a third less time per QP, measured).
+    /// whose step the merit test judges.
     Subproblem,
 }
 

@@ -1062,7 +1062,13 @@ mod tests {
         let req = PlanRequest::section_ix_a();
         let x = plan(&req).unwrap().vars.to_vec();
         let model = PinchGrasp::new(req.params).unwrap();
-        let profile = SlideProfile::new(&model, &req.r_init, &req.r_goal, 200).unwrap();
+        let profile = SlideProfile::new(
+            &model,
+            &req.r_init,
+            &req.r_goal,
+            req.options.slide_intervals,
+        )
+        .unwrap();
         let arm = Planar3R::new(req.arm.clone()).unwrap();
         let problem = Problem::new(&req, &model, &profile, &arm).unwrap();
         let near = problem.surrogate(&x).unwrap();

@@ -64,7 +64,7 @@ pub struct SqpOptions {
     /// Stop, [`SqpStatus::Stalled`], once feasible and the objective has fallen by at most
     /// this fraction over the last ten accepted steps (0: never). Along curved active
     /// constraints the SQP creeps: on §IX-A the coarse search stops at iteration 124 of 150,
-    /// and the refined plan is 0.392 s long against 0.393 s without the stop.
+    /// and the refined plan is 0.392 s long against 0.390 s with `stall_tol = 0`.
     pub stall_tol: f64,
 }
 
@@ -373,18 +373,17 @@ pub fn solve(
                 }
             }
             cur = next;
-            let best_f = best_feasible.as_ref().map_or(f64::INFINITY, |b| b.f);
-            if violation(&cur.c) <= opts.feasibility_tol && cur.f < best_f {
-                best_feasible = Some(Point {
-                    z: cur.z.clone(),
-                    f: cur.f,
-                    c: cur.c.clone(),
-                });
-            }
             g = g_new;
             jac = jac_new;
             // feasible and the objective has stopped moving over five accepted steps
             if violation(&cur.c) <= opts.feasibility_tol {
+                if best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
+                    best_feasible = Some(Point {
+                        z: cur.z.clone(),
+                        f: cur.f,
+                        c: cur.c.clone(),
+                    });
+                }
                 history.push(cur.f);
                 let k = history.len();
                 if k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs()) {
