@@ -79,7 +79,7 @@ fn a_miss_no_mu_explains_is_not_trusted_and_mu_is_kept() {
     // the line a change of μ moves it along: the best 1-D fit explains almost none of it, as
     // with MuJoCo's torsional mismatch on a mixed slide (a trusted fit of 0.199 in a 0.17
     // world once threw the plate out of the pinch). The estimate keeps 0.16. (The same 5 mm
-    // along the line is fitted, μ = 0.1636, and trusted.)
+    // along the line is fitted, μ = 0.1635, and trusted.)
     let req = PlanRequest::section_ix_a();
     let (p, hand) = planned_hand(&req);
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
