@@ -35,8 +35,14 @@ pub struct PlannerOptions {
     /// true limits between samples.
     pub limit_backoff: f64,
     /// Sharpness ρ of the Kreisselmeier–Steinhauser aggregation of each constraint's samples
-    /// (per phase and kind) into one smooth constraint; conservative by ≤ ln(N)/ρ.
+    /// (per phase, segment and kind) into one smooth constraint; conservative by ≤ ln(N)/ρ.
     pub aggregation: f64,
+    /// Segments of each phase aggregated separately (≥ 3: the first and the last sample
+    /// each alone, the interior split evenly). One aggregate per phase switches its worst
+    /// sample between the phase's ends, where the gradients differ most, and that kink
+    /// caps the SQP's steps; four segments plan more regrasps, and shorter ones (README,
+    /// "Planner survey").
+    pub segments: usize,
     /// Constraint samples per phase.
     pub samples_per_phase: usize,
     /// Integration intervals of the slide.
@@ -95,6 +101,7 @@ impl Default for PlannerOptions {
             margin: 0.1,
             limit_backoff: 0.0,
             aggregation: 80.0,
+            segments: 4,
             samples_per_phase: 40,
             slide_intervals: 200,
             effort_weight: 1e-3,
@@ -269,8 +276,10 @@ impl HandTrajectory for WithHold<'_> {
 #[derive(Clone)]
 struct Collector {
     rho: f64,
-    groups: [Group; SLOTS],
+    /// `segments × SLOTS` groups, segment-major.
+    groups: Vec<Group>,
     labels: bool,
+    base: usize,
     slot: usize,
 }
 
@@ -285,26 +294,31 @@ struct Group {
 const SLOTS: usize = 24;
 
 impl Collector {
-    fn new(rho: f64, labels: bool) -> Self {
+    fn new(rho: f64, segments: usize, labels: bool) -> Self {
         Self {
             rho,
-            groups: std::array::from_fn(|_| Group {
-                worst: f64::NEG_INFINITY,
-                sum: 0.0,
-                label: String::new(),
-            }),
+            groups: vec![
+                Group {
+                    worst: f64::NEG_INFINITY,
+                    sum: 0.0,
+                    label: String::new(),
+                };
+                segments * SLOTS
+            ],
             labels,
+            base: 0,
             slot: 0,
         }
     }
 
-    /// Starts the next sample.
-    fn begin(&mut self) {
+    /// Starts the next sample, which belongs to `segment`.
+    fn begin(&mut self, segment: usize) {
+        self.base = segment * SLOTS;
         self.slot = 0;
     }
 
     fn push(&mut self, v: f64, label: impl FnOnce() -> String) {
-        let g = &mut self.groups[self.slot];
+        let g = &mut self.groups[self.base + self.slot];
         self.slot += 1;
         if v > g.worst {
             g.sum = g.sum * (self.rho * (g.worst - v)).exp() + 1.0;
@@ -316,6 +330,19 @@ impl Collector {
             // below that a term adds less than e⁻⁴⁰ to a sum ≥ 1
             g.sum += (self.rho * (v - g.worst)).exp();
         }
+    }
+}
+
+/// The aggregation segment of sample `k` of `len`: with three or more segments the first and
+/// the last sample are segments of their own (where the extremes of a cubic phase's
+/// accelerations sit) and the interior is split evenly among the rest.
+fn segment(k: usize, len: usize, segments: usize) -> usize {
+    match segments {
+        0 | 1 => 0,
+        2 => (2 * k / len).min(1),
+        _ if k == 0 => 0,
+        s if k + 1 >= len => s - 1,
+        s => 1 + ((k - 1) * (s - 2) / (len - 2).max(1)).min(s - 3),
     }
 }
 
@@ -543,16 +570,17 @@ impl<'a> Problem<'a> {
         let cfg = self.arm.config();
         let b = 1.0 - o.limit_backoff;
         let [l1, l2, _] = cfg.links;
-        let mut col = Collector::new(o.aggregation, labels);
         let points = self.phase_points(traj, phase);
+        let mut col = Collector::new(o.aggregation, o.segments, labels);
+        let len = points.len();
         let mut effort = 0.0;
         let mut q_ref = q_ref.unwrap_or_else(|| {
             self.arm
                 .joint_state_relaxed(&points[0].0.hand, &Vector3::zeros())
                 .q
         });
-        for (p, dt) in &points {
-            col.begin();
+        for (k, (p, dt)) in points.iter().enumerate() {
+            col.begin(segment(k, len, o.segments));
             let t = p.t;
             let ph = p.phase.name();
             let d = self.arm.wrist_distance(&p.hand.q);
@@ -710,6 +738,13 @@ fn validate(req: &PlanRequest) -> Result<()> {
     }
     check::positive("rate", o.rate)?;
     check::positive("sensitivity_delta", o.sensitivity_delta)?;
+    if o.segments == 0 {
+        return Err(Error::InvalidInput {
+            field: "segments".into(),
+            value: "0".into(),
+            limit: ">= 1 (aggregation segments per phase)".into(),
+        });
+    }
     for (name, r) in [("init", &req.r_init), ("goal", &req.r_goal)] {
         let gamma = r.xy().norm();
         if gamma > req.params.gamma_max() {
