@@ -663,10 +663,14 @@ impl<'a> Problem<'a> {
             };
         let mut values = Vec::new();
         let mut labels = Vec::new();
+        // shifted by the SQP's feasibility tolerance, so that a point it accepts as feasible
+        // meets every sampled limit itself (a segment of one sample has no KS excess to
+        // absorb the tolerance)
+        let shift = o.sqp.feasibility_tol;
         for p in phases {
             let c = &p.constraints;
             for g in c.groups.iter().filter(|g| g.sum > 0.0) {
-                values.push(g.worst + g.sum.ln() / c.rho);
+                values.push(g.worst + g.sum.ln() / c.rho + shift);
                 labels.push(g.label.clone());
             }
         }

@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""Planner survey: how many regrasps of a fixed pseudo-random set plan, and how long the plans are.
+
+The four benchmark cases (benches/planner.rs) and N regrasps drawn with a fixed seed: initial
+contact within x ±15 mm, y ±20 mm, heading 165-195°; a move of 2, 5, 10 or 15 mm in a random
+direction and a turn of up to ±8°. Each is planned by `slidegrasp plan --json` on one thread.
+Goals beyond γ_max are rejected by the planner's input check and counted as such.
+
+    python3 scripts/planner-survey.py [--cases N] [--out results.json] [--compare old.json] [-v]
+
+`--compare` reads an earlier `--out` and reports, over the regrasps both runs planned, the median
+ratio of plan lengths (this run / that run) and the cases only one of them planned. Timing
+figures are CPU seconds of the child processes on a shared machine: read them as rough.
+"""
+import argparse
+import json
+import math
+import os
+import random
+import statistics
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BINARY = os.path.join(ROOT, "target", "release", "slidegrasp")
+BENCH = [
+    ("-0.011,-0.022,164", "0,0,180", None),
+    ("0,0,180", "0.015,0,180", None),
+    ("0,0,180", "0,0,200", "0.08"),
+    ("0.01,0.005,170", "-0.005,0.01,185", None),
+]
+
+
+def cases(n):
+    rng = random.Random(7)
+    out = list(BENCH)
+    for _ in range(n):
+        x0 = rng.uniform(-0.015, 0.015)
+        y0 = rng.uniform(-0.02, 0.02)
+        t0 = rng.uniform(165, 195)
+        d = rng.choice([0.002, 0.005, 0.01, 0.015])
+        a = rng.uniform(0, 6.283)
+        x1, y1, t1 = x0 + d * math.cos(a), y0 + d * math.sin(a), t0 + rng.uniform(-8, 8)
+        out.append((f"{x0:.4f},{y0:.4f},{t0:.1f}", f"{x1:.4f},{y1:.4f},{t1:.1f}", None))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=60)
+    ap.add_argument("--out")
+    ap.add_argument("--compare")
+    ap.add_argument("-v", action="store_true")
+    args = ap.parse_args()
+    if not os.path.exists(BINARY):
+        sys.exit(f"{BINARY} not found: run `cargo build --release` first")
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    results = []
+    for i, (init, goal, mu) in enumerate(cases(args.cases)):
+        cmd = [BINARY, "plan", "--init", init, "--goal", goal, "--json"]
+        cmd += ["--mu", mu] if mu else []
+        before = os.times()
+        run = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        after = os.times()
+        cpu = (after.children_user + after.children_system) - (
+            before.children_user + before.children_system
+        )
+        row = {"case": i, "init": init, "goal": goal, "cpu_s": cpu}
+        if run.returncode == 0:
+            plan = json.loads(run.stdout)
+            row.update(t_total=plan["t_total"], iterations=plan["iterations"])
+        else:
+            err = [l for l in run.stderr.splitlines() if l.startswith("error")]
+            row["error"] = err[0] if err else run.stderr.strip()[-200:]
+        results.append(row)
+        if args.v:
+            what = f"T {row['t_total']:.3f} s" if "t_total" in row else row["error"][:90]
+            print(f"{i:3d} {init:>22} -> {goal:<22} {cpu * 1e3:5.0f} ms  {what}")
+    planned = [r for r in results if "t_total" in r]
+    rejected = [r for r in results if "error" in r and "invalid" in r["error"]]
+    print(
+        f"planned {len(planned)} of {len(results)} ({len(rejected)} rejected as invalid input); "
+        f"median T_total {statistics.median(r['t_total'] for r in planned):.3f} s; "
+        f"CPU {sum(r['cpu_s'] for r in results):.1f} s"
+    )
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(results, f, indent=1)
+    if args.compare:
+        with open(args.compare) as f:
+            old = json.load(f)
+        pairs = [(o, n) for o, n in zip(old, results) if "t_total" in o and "t_total" in n]
+        only_old = [o["case"] for o, n in zip(old, results) if "t_total" in o and "t_total" not in n]
+        only_new = [n["case"] for o, n in zip(old, results) if "t_total" in n and "t_total" not in o]
+        ratios = [n["t_total"] / o["t_total"] for o, n in pairs]
+        print(
+            f"both planned {len(pairs)}: T_total ratio (this / {args.compare}) median "
+            f"{statistics.median(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f}; "
+            f"planned only by {args.compare}: {only_old}; only by this run: {only_new}"
+        )
+
+
+if __name__ == "__main__":
+    main()
