@@ -52,7 +52,10 @@ pub struct SqpOptions {
     pub step_tol: f64,
     /// Forward-difference step in scaled variables.
     pub fd_step: f64,
-    /// Constraints with `cⱼ < −active_window` are left out of the QP.
+    /// Constraints with `cⱼ < −active_window` are left out of the QP (a step that violates
+    /// one is caught by the merit test). Each row costs the QP a slack variable: on the
+    /// planner, 0.15 instead of 0.3 takes the rows from ~50 to ~20 and a QP from ~0.33 to
+    /// ~0.2 ms.
     pub active_window: f64,
     /// Initial trust-region radius (scaled).
     pub initial_radius: f64,
@@ -75,7 +78,7 @@ impl Default for SqpOptions {
             feasibility_tol: 1e-4,
             step_tol: 1e-6,
             fd_step: 1e-7,
-            active_window: 0.3,
+            active_window: 0.15,
             initial_radius: 0.25,
             abandon_after: 40,
             abandon_violation: 0.05,
