@@ -66,8 +66,8 @@ pub struct SqpOptions {
     pub abandon_violation: f64,
     /// Stop, [`SqpStatus::Stalled`], once feasible and the objective has fallen by at most
     /// this fraction over the last ten accepted steps (0: never). Along curved active
-    /// constraints the SQP creeps: on §IX-A the coarse search stops at iteration 124 of 150,
-    /// and the refined plan is 0.392 s long against 0.390 s with `stall_tol = 0`.
+    /// constraints the SQP creeps: on §IX-A the coarse search stops at iteration 99 of 150,
+    /// and the refined plan is 0.3834 s long against 0.3827 s with `stall_tol = 0`.
     pub stall_tol: f64,
 }
 
