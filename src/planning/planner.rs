@@ -1093,8 +1093,37 @@ pub fn max_feasible_mu(
 #[cfg(test)]
 mod tests {
     //! The surrogate the SQP differentiates agrees with the exact evaluation to first order in
-    //! every variable, whether a phase is recomputed or reused.
+    //! every variable, whether a phase is recomputed or reused; the aggregation segments
+    //! partition a phase's samples in time order, with its ends alone.
     use super::*;
+
+    #[test]
+    fn segments_partition_the_samples_in_order_with_the_ends_alone() {
+        for len in [3, 11, 41, 52] {
+            for segments in 1..=6 {
+                let s: Vec<usize> = (0..len).map(|k| segment(k, len, segments)).collect();
+                assert!(
+                    s.windows(2).all(|w| w[0] <= w[1]),
+                    "{len} {segments}: {s:?}"
+                );
+                assert_eq!(s[0], 0);
+                assert_eq!(s[len - 1], segments - 1, "{len} {segments}: {s:?}");
+                if segments >= 3 {
+                    assert!(
+                        s[1] >= 1 && s[len - 2] <= segments - 2,
+                        "{len} {segments}: {s:?}"
+                    );
+                }
+                if len - 2 >= segments {
+                    // every segment gets a sample
+                    assert!(
+                        (0..segments).all(|g| s.contains(&g)),
+                        "{len} {segments}: {s:?}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_surrogate_matches_the_exact_evaluation_to_first_order() {
