@@ -1,8 +1,8 @@
 //! §VII/§IX-A: the planner finds the paper's repositioning regrasp and the three other benchmark
 //! regrasps (a pure rotation at a lower μ, where it exists); each plan keeps Table I's
 //! limits on the dense 500 Hz trajectory and the friction margin in its sticking phases, passes
-//! an independent forward check, is deterministic, and unreachable goals are errors naming the
-//! binding constraint; the coarse-to-fine search's plans keep every check at the full sampling
+//! an independent forward check (a plan that fails it is an error, not a result), is
+//! deterministic, and unreachable goals are errors naming the binding constraint; the coarse-to-fine search's plans keep every check at the full sampling
 //! density, as a search on the full problem's do.
 use nalgebra::Vector3;
 use slidegrasp::Error;
@@ -162,4 +162,19 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
     }
     // no regrasp to make
     assert!(plan(&request([0.01, 0.0, 180.0], [0.01, 0.0, 180.0], 0.16)).is_err());
+}
+
+#[test]
+fn a_plan_that_fails_its_forward_check_is_not_returned() {
+    // every start's plan misses the goal by some 1e-5 mm in the forward model: with a zero
+    // tolerance each is rejected, all starts are tried, and the verdict is the forward check
+    let mut req = request(TRANSLATION.0, TRANSLATION.1, 0.16);
+    req.options.forward_tolerance_mm = 0.0;
+    req.options.forward_tolerance_deg = 0.0;
+    match plan(&req) {
+        Err(Error::ForwardCheckFailed {
+            error_mm, limit_mm, ..
+        }) => assert!(error_mm > 0.0 && limit_mm == 0.0),
+        other => panic!("expected the forward check to reject the plan: {other:?}"),
+    }
 }

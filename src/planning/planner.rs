@@ -877,7 +877,33 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (lower, upper, scale) = bounds_and_scale();
     let mut evaluations = 0;
+    // the full problem from a coarse end point, repeated in rounds while the full sampling
+    // still finds it violated, up to the search's iteration budget: (report, iterations)
+    let refine =
+        |c: CoarseSearch, x: &[f64], evaluations: &mut usize| -> Result<(sqp::SqpReport, usize)> {
+            let first = SqpOptions {
+                max_iterations: c.refine_iterations,
+                ..o.sqp
+            };
+            let mut r = sqp::solve(&problem, x, &lower, &upper, &scale, &first)?;
+            *evaluations += r.evaluations;
+            let mut its = r.iterations;
+            let again = SqpOptions {
+                max_iterations: c.refine_iterations.max(10),
+                ..o.sqp
+            };
+            while r.max_violation > o.sqp.feasibility_tol && its < o.sqp.max_iterations {
+                r = sqp::solve(&problem, &r.x, &lower, &upper, &scale, &again)?;
+                *evaluations += r.evaluations;
+                its += r.iterations;
+            }
+            Ok((r, its))
+        };
+    // the least violating end point so far (refined where it was refined), for the verdict
     let mut best: Option<sqp::SqpReport> = None;
+    let mut found = None;
+    // a feasible plan that failed its forward check: the verdict if no start succeeds
+    let mut rejected = None;
     let mut starts = 0;
     for (_, g) in scored.iter().take(o.max_starts) {
         starts += 1;
@@ -895,58 +921,64 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             continue;
         };
         evaluations += rep.evaluations;
-        // a feasible end point is a plan even if optimality was not proven in time
-        let done = rep.max_violation <= o.sqp.feasibility_tol;
-        let better = match &best {
-            None => true,
-            Some(b) => rep.max_violation < b.max_violation,
+        // a feasible end point is a plan even if optimality was not proven in time; on the
+        // coarse problem it is refined on the full one, and a refinement that stays
+        // violated moves the search on to the next start
+        let end = match o.coarse {
+            Some(c) if rep.max_violation <= o.sqp.feasibility_tol => {
+                let Ok((r, its)) = refine(c, &rep.x, &mut evaluations) else {
+                    continue;
+                };
+                (
+                    sqp::SqpReport {
+                        iterations: rep.iterations,
+                        ..r
+                    },
+                    its,
+                )
+            }
+            _ => (rep, 0),
         };
-        if better {
-            best = Some(rep);
+        if end.0.max_violation <= o.sqp.feasibility_tol {
+            // the plan must pass its own forward check; one that fails it is not returned,
+            // and the next start is tried
+            let traj = Trajectory::new(
+                &profile,
+                &req.r_init,
+                &req.r_goal,
+                DesignVars::from_slice(&end.0.x),
+            );
+            let forward = forward_check(&traj, req.params, &req.r_init, &req.r_goal)?;
+            if forward.error_mm <= o.forward_tolerance_mm
+                && forward.error_deg <= o.forward_tolerance_deg
+            {
+                found = Some((end, forward));
+                break;
+            }
+            rejected = Some(Error::ForwardCheckFailed {
+                error_mm: forward.error_mm,
+                error_deg: forward.error_deg,
+                limit_mm: o.forward_tolerance_mm,
+                limit_deg: o.forward_tolerance_deg,
+            });
+            continue;
         }
-        if done {
-            break;
+        if best
+            .as_ref()
+            .is_none_or(|b| end.0.max_violation < b.max_violation)
+        {
+            best = Some(end.0);
         }
     }
-    let found = best.ok_or_else(|| Error::SolverFailed {
-        solver: "planner",
-        status: "no initial guess could be evaluated".into(),
-    })?;
-    if found.max_violation > o.sqp.feasibility_tol {
-        return Err(problem.infeasible(&found.x)?);
-    }
-    let (rep, refine_iterations) = match o.coarse {
-        Some(c) => {
-            let refine = SqpOptions {
-                max_iterations: c.refine_iterations,
-                ..o.sqp
-            };
-            let mut r = sqp::solve(&problem, &found.x, &lower, &upper, &scale, &refine)?;
-            evaluations += r.evaluations;
-            let mut its = r.iterations;
-            // the full sampling found a violation the coarse one missed and the refinement
-            // did not remove: refine again, up to the search's iteration budget
-            let again = SqpOptions {
-                max_iterations: c.refine_iterations.max(10),
-                ..o.sqp
-            };
-            while r.max_violation > o.sqp.feasibility_tol && its < o.sqp.max_iterations {
-                r = sqp::solve(&problem, &r.x, &lower, &upper, &scale, &again)?;
-                evaluations += r.evaluations;
-                its += r.iterations;
-            }
-            if r.max_violation > o.sqp.feasibility_tol {
-                return Err(problem.infeasible(&r.x)?);
-            }
-            (
-                sqp::SqpReport {
-                    iterations: found.iterations,
-                    ..r
-                },
-                its,
-            )
-        }
-        None => (found, 0),
+    let Some(((rep, refine_iterations), forward)) = found else {
+        return Err(match (rejected, best) {
+            (Some(e), _) => e,
+            (None, Some(b)) => problem.infeasible(&b.x)?,
+            (None, None) => Error::SolverFailed {
+                solver: "planner",
+                status: "no initial guess could be evaluated".into(),
+            },
+        });
     };
     let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
     let vars = DesignVars::from_slice(&rep.x);
@@ -990,15 +1022,6 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         if t >= total {
             break;
         }
-    }
-    let forward = forward_check(&traj, req.params, &req.r_init, &req.r_goal)?;
-    if forward.error_mm > o.forward_tolerance_mm || forward.error_deg > o.forward_tolerance_deg {
-        return Err(Error::ForwardCheckFailed {
-            error_mm: forward.error_mm,
-            error_deg: forward.error_deg,
-            limit_mm: o.forward_tolerance_mm,
-            limit_deg: o.forward_tolerance_deg,
-        });
     }
     let dlt = o.sensitivity_delta;
     let run = |params: PinchParams| {
