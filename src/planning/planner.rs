@@ -20,7 +20,7 @@ use crate::pinch::{PinchGrasp, PinchParams};
 pub enum Objective {
     /// Minimal `T_total` plus a small joint-effort term.
     Time,
-    /// Minimal slide time `T₂` (less sensitivity to μ), plus `(T₁+T₃)/20` and the effort term.
+    /// Minimal slide time `T₂` (less sensitivity to μ), plus `(T₁+T₃)/500` and the effort term.
     Robust,
 }
 
@@ -659,7 +659,10 @@ impl<'a> Problem<'a> {
         let f = o.effort_weight * effort
             + match o.objective {
                 Objective::Time => total,
-                Objective::Robust => vars.t2 + 0.05 * (vars.t1 + vars.t3),
+                // to first order a friction error moves the final grasp ∝ T₂² (README); the
+                // sticking phases only break ties (a weight of 1/20 let them outweigh the
+                // slide: the translation's T₂ ended 0.093 s instead of 0.087 s)
+                Objective::Robust => vars.t2 + 0.002 * (vars.t1 + vars.t3),
             };
         let mut values = Vec::new();
         let mut labels = Vec::new();
