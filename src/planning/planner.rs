@@ -278,17 +278,17 @@ struct Collector {
     rho: f64,
     /// `segments × SLOTS` groups, segment-major.
     groups: Vec<Group>,
-    labels: bool,
+    /// Each group's worst sample described (only when asked for: they cost an allocation).
+    labels: Option<Vec<String>>,
     base: usize,
     slot: usize,
 }
 
-#[derive(Clone)]
+#[derive(Clone, Copy)]
 struct Group {
     worst: f64,
     /// `Σ exp(ρ(vₖ − worst))`.
     sum: f64,
-    label: String,
 }
 
 const SLOTS: usize = 24;
@@ -301,11 +301,10 @@ impl Collector {
                 Group {
                     worst: f64::NEG_INFINITY,
                     sum: 0.0,
-                    label: String::new(),
                 };
                 segments * SLOTS
             ],
-            labels,
+            labels: labels.then(|| vec![String::new(); segments * SLOTS]),
             base: 0,
             slot: 0,
         }
@@ -318,13 +317,14 @@ impl Collector {
     }
 
     fn push(&mut self, v: f64, label: impl FnOnce() -> String) {
-        let g = &mut self.groups[self.base + self.slot];
+        let k = self.base + self.slot;
+        let g = &mut self.groups[k];
         self.slot += 1;
         if v > g.worst {
             g.sum = g.sum * (self.rho * (g.worst - v)).exp() + 1.0;
             g.worst = v;
-            if self.labels {
-                g.label = label();
+            if let Some(labels) = &mut self.labels {
+                labels[k] = label();
             }
         } else if self.rho * (v - g.worst) > -40.0 {
             // below that a term adds less than e⁻⁴⁰ to a sum ≥ 1
@@ -672,9 +672,11 @@ impl<'a> Problem<'a> {
         let shift = o.sqp.feasibility_tol;
         for p in phases {
             let c = &p.constraints;
-            for g in c.groups.iter().filter(|g| g.sum > 0.0) {
+            for (k, g) in c.groups.iter().enumerate().filter(|(_, g)| g.sum > 0.0) {
                 values.push(g.worst + g.sum.ln() / c.rho + shift);
-                labels.push(g.label.clone());
+                if let Some(l) = &c.labels {
+                    labels.push(l[k].clone());
+                }
             }
         }
         (f, values, labels)
