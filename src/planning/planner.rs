@@ -705,13 +705,21 @@ impl Nlp for Problem<'_> {
             q_ref = Some(e.q_last);
             base.push(e);
         }
+        let base_slide = traj.slide_nodes().clone();
         Ok(Box::new(move |x: &[f64]| {
             let vars = DesignVars::from_slice(x);
-            let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
+            let changed = |phase| (0..x.len()).any(|i| x[i] != x0[i] && depends(phase, i));
+            let (r_init, r_goal) = (&self.req.r_init, &self.req.r_goal);
+            // the slide is integrated again only if its own variables moved
+            let traj = if changed(Phase::Slide) {
+                Trajectory::new(self.profile, r_init, r_goal, vars)
+            } else {
+                Trajectory::with_slide(self.profile, r_init, r_goal, vars, base_slide.clone())
+            };
             let mut phases = Vec::with_capacity(3);
             let mut q_ref = None;
             for (k, phase) in PHASES.into_iter().enumerate() {
-                let e = if (0..x.len()).any(|i| x[i] != x0[i] && depends(phase, i)) {
+                let e = if changed(phase) {
                     self.evaluate_phase(
                         &traj,
                         phase,

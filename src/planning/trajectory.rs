@@ -148,8 +148,20 @@ impl<'a> Trajectory<'a> {
         r_goal: &Vector3<f64>,
         vars: DesignVars,
     ) -> Self {
-        let phase1 = Cubic::new(vars.q0, Vector3::zeros(), vars.q1, vars.v1, vars.t1);
         let slide = profile.integrate(&vars.q1, &vars.v1, vars.t2);
+        Self::with_slide(profile, r_init, r_goal, vars, slide)
+    }
+
+    /// As [`Trajectory::new`], with the slide already integrated for `vars`' `q_o(T₁)`,
+    /// `q̇_o(T₁)` and `T₂` (e.g. reused while only the sticking phases' variables change).
+    pub fn with_slide(
+        profile: &'a SlideProfile,
+        r_init: &Vector3<f64>,
+        r_goal: &Vector3<f64>,
+        vars: DesignVars,
+        slide: SlideNodes,
+    ) -> Self {
+        let phase1 = Cubic::new(vars.q0, Vector3::zeros(), vars.q1, vars.v1, vars.t1);
         let n = slide.q.len() - 1;
         let phase3 = Cubic::new(
             slide.q[n],
