@@ -965,7 +965,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             if forward.error_mm <= o.forward_tolerance_mm
                 && forward.error_deg <= o.forward_tolerance_deg
             {
-                found = Some((end, forward));
+                found = Some((end, traj, forward));
                 break;
             }
             rejected = Some(Error::ForwardCheckFailed {
@@ -983,7 +983,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             best = Some(end.0);
         }
     }
-    let Some(((rep, refine_iterations), forward)) = found else {
+    let Some(((rep, refine_iterations), traj, forward)) = found else {
         return Err(match (rejected, best) {
             (Some(e), _) => e,
             (None, Some(b)) => problem.infeasible(&b.x)?,
@@ -994,8 +994,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         });
     };
     let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
-    let vars = DesignVars::from_slice(&rep.x);
-    let traj = Trajectory::new(&profile, &req.r_init, &req.r_goal, vars);
+    let vars = traj.vars;
     // dense resampling at the output rate
     let total = traj.total();
     let n = (total * o.rate).ceil() as usize;

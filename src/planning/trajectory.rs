@@ -154,7 +154,7 @@ impl<'a> Trajectory<'a> {
 
     /// As [`Trajectory::new`], with the slide already integrated for `vars`' `q_o(T₁)`,
     /// `q̇_o(T₁)` and `T₂` (e.g. reused while only the sticking phases' variables change).
-    pub fn with_slide(
+    pub(crate) fn with_slide(
         profile: &'a SlideProfile,
         r_init: &Vector3<f64>,
         r_goal: &Vector3<f64>,
