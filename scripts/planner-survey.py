@@ -93,6 +93,8 @@ def main():
         only_old = [o["case"] for o, n in zip(old, results) if "t_total" in o and "t_total" not in n]
         only_new = [n["case"] for o, n in zip(old, results) if "t_total" in n and "t_total" not in o]
         ratios = [n["t_total"] / o["t_total"] for o, n in pairs]
+        if not ratios:
+            sys.exit(f"{args.compare}: no regrasp planned in both runs (another case set?)")
         print(
             f"both planned {len(pairs)}: T_total ratio (this / {args.compare}) median "
             f"{statistics.median(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f}; "
