@@ -1,6 +1,8 @@
 //! The SQP solves small problems with known answers: variable bounds hold exactly at the
 //! solution whatever their asymmetry, a constrained optimum is met to the tolerances, and a
-//! feasible run stops as stalled exactly when its progress falls below the stall tolerance.
+//! feasible run stops as stalled exactly when its progress falls below the stall tolerance,
+//! and the Maratos example (a curved active constraint) converges with monotone and
+//! nonmonotone acceptance alike.
 use slidegrasp::Result;
 use slidegrasp::planning::sqp::{self, Nlp, SqpOptions, SqpStatus};
 
@@ -88,4 +90,52 @@ fn a_creeping_objective_stalls_when_its_progress_is_below_the_tolerance() {
         "{kept_going:?}"
     );
     assert!(kept_going.objective < stalled.objective);
+}
+
+/// Powell's Maratos example as an inequality, `min 2(x₀² + x₁² − 1) − x₀` s.t.
+/// `x₀² + x₁² ≥ 1`: optimum (1, 0), f = −1, λ = 1.5, on a circle, so every step along the
+/// active constraint leaves it by a second-order amount that a monotone ℓ₁ merit counts
+/// against the step.
+struct Maratos;
+
+impl Nlp for Maratos {
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
+        let r2 = x[0] * x[0] + x[1] * x[1];
+        Ok((2.0 * (r2 - 1.0) - x[0], vec![1.0 - r2]))
+    }
+}
+
+#[test]
+fn the_maratos_example_converges_to_its_optimum_monotone_or_not() {
+    // from near the optimum and from the far side of the circle
+    for angle in [0.8f64, 3.0] {
+        for nonmonotone in [0, 3] {
+            let rep = sqp::solve(
+                &Maratos,
+                &[angle.cos(), angle.sin()],
+                &[-2.0, -2.0],
+                &[2.0, 2.0],
+                &[1.0, 1.0],
+                &SqpOptions {
+                    nonmonotone,
+                    stall_tol: 0.0,
+                    ..SqpOptions::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(
+                rep.status,
+                SqpStatus::Converged,
+                "{angle} {nonmonotone}: {rep:?}"
+            );
+            assert!(
+                (rep.x[0] - 1.0).abs() < 1e-3 && rep.x[1].abs() < 1e-3,
+                "{angle} {nonmonotone}: {rep:?}"
+            );
+            assert!(
+                (rep.objective + 1.0).abs() < 1e-4,
+                "{angle} {nonmonotone}: {rep:?}"
+            );
+        }
+    }
 }

@@ -5,7 +5,8 @@
 //! inner solves by their linearization), solves the elastic QP
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
-//! `f + ν Σ max(0, cⱼ)`; a rejected step gets a second-order correction. The merit's weight
+//! `f + ν Σ max(0, cⱼ)`, against the largest merit of the last few iterates (nonmonotone,
+//! [`SqpOptions::nonmonotone`]); a rejected step gets a second-order correction. The merit's weight
 //! ν tracks the QP's multipliers (ν ≥ 2 max λⱼ, and ρ while the elastic slack is in use); a
 //! fixed large ν (we had ν ≥ ρ = 100) turns the second-order violation a step along curved
 //! active constraints makes into a loss that caps the trust region (the Maratos effect): the
@@ -15,6 +16,7 @@
 //! least violation and the constraint that binds, not a stall. Since the iterates ride the
 //! active constraints at about the feasibility tolerance, the answer is the feasible iterate
 //! of least objective (if any), not merely the last.
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clarabel::algebra::CscMatrix;
@@ -64,11 +66,23 @@ pub struct SqpOptions {
     pub abandon_after: usize,
     /// See `abandon_after`.
     pub abandon_violation: f64,
-    /// Stop, [`SqpStatus::Stalled`], once feasible and the objective has fallen by at most
-    /// this fraction over the last ten accepted steps (0: never). Along curved active
+    /// Stop, [`SqpStatus::Stalled`], once a feasible point is known and the objective has
+    /// fallen by at most this fraction over the last ten accepted steps (0: never). The
+    /// iterates ride the active constraints at about the feasibility tolerance, so the count
+    /// runs over iterates within ten times it (counting only feasible ones, as we did, it
+    /// restarted at nearly every step and the test seldom fired). Along curved active
     /// constraints the SQP creeps: on §IX-A the coarse search stops at iteration 99 of 150,
     /// and the refined plan is 0.3834 s long against 0.3827 s with `stall_tol = 0`.
     pub stall_tol: f64,
+    /// Nonmonotone acceptance (Toint's nonmonotone trust region): a step is judged against the
+    /// largest merit of the current and the last `nonmonotone` accepted iterates (0: against
+    /// the current one only). Where the active rows curve strongly (the planner's friction
+    /// rows vary with the object's heading at second derivatives of ~10³ per scaled unit²),
+    /// a step along them that gains objective also gains a second-order violation, a
+    /// monotone test rejects it and the trust region creeps at 10⁻³; the next step's
+    /// linearization removes that violation. With 3 the survey's plans are shorter (README,
+    /// "Planner survey").
+    pub nonmonotone: usize,
 }
 
 impl Default for SqpOptions {
@@ -83,6 +97,7 @@ impl Default for SqpOptions {
             abandon_after: 40,
             abandon_violation: 0.05,
             stall_tol: 2e-3,
+            nonmonotone: 3,
         }
     }
 }
@@ -192,6 +207,8 @@ pub fn solve(
     let mut iterations = 0;
     let mut status = SqpStatus::MaxIterations;
     let mut history: Vec<f64> = Vec::new();
+    // (f, Σ max(0, cⱼ)) of the last `nonmonotone` accepted iterates before the current one
+    let mut recent: VecDeque<(f64, f64)> = VecDeque::with_capacity(opts.nonmonotone + 1);
     // the feasible point of least objective seen: the iterates ride the constraints at about
     // the tolerance, so the last one may end just outside it
     let mut best_feasible: Option<Point> = None;
@@ -308,7 +325,11 @@ pub fn solve(
             }
             continue;
         }
-        let merit_cur = cur.f + merit_rho * l1_violation(&cur.c);
+        // the reference merit: the largest of the current and the recent iterates', at today's ν
+        let merit_cur = recent
+            .iter()
+            .map(|&(f, v)| f + merit_rho * v)
+            .fold(cur.f + merit_rho * l1_violation(&cur.c), f64::max);
         let z_new = &cur.z + &p;
         let accepted = match eval(&z_new) {
             Ok((f_new, c_new)) => {
@@ -375,25 +396,39 @@ pub fn solve(
                     b += &y * y.transpose() / sy - &bs * bs.transpose() / sbs;
                 }
             }
+            if opts.nonmonotone > 0 {
+                if recent.len() == opts.nonmonotone {
+                    recent.pop_front();
+                }
+                recent.push_back((cur.f, l1_violation(&cur.c)));
+            }
             cur = next;
             g = g_new;
             jac = jac_new;
-            // feasible and the objective has stopped moving over five accepted steps
-            if violation(&cur.c) <= opts.feasibility_tol {
-                if best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
-                    best_feasible = Some(Point {
-                        z: cur.z.clone(),
-                        f: cur.f,
-                        c: cur.c.clone(),
-                    });
-                }
+            if violation(&cur.c) <= opts.feasibility_tol
+                && best_feasible.as_ref().is_none_or(|b| cur.f < b.f)
+            {
+                best_feasible = Some(Point {
+                    z: cur.z.clone(),
+                    f: cur.f,
+                    c: cur.c.clone(),
+                });
+            }
+            // near feasible (the iterates ride the active constraints at about the
+            // tolerance, some just outside it) and the objective has stopped moving
+            if violation(&cur.c) <= 10.0 * opts.feasibility_tol {
                 history.push(cur.f);
                 let k = history.len();
-                if k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs()) {
+                let feasible = violation(&cur.c) <= opts.feasibility_tol;
+                if feasible && k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs())
+                {
                     status = SqpStatus::Converged;
                     break;
                 }
-                if k > 10 && history[k - 11] - cur.f <= opts.stall_tol * cur.f.abs() {
+                if best_feasible.is_some()
+                    && k > 10
+                    && history[k - 11] - cur.f <= opts.stall_tol * cur.f.abs()
+                {
                     status = SqpStatus::Stalled;
                     break;
                 }
