@@ -61,8 +61,8 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     );
     // the first miss: the plan's μ-sensitivity times MuJoCo's friction error (μ_eff within
     // 2 % of μ_true = 0.15, tests/testbed.rs), to first order; the response is curved (μ ∓ 5 %
-    // gives 10.5 / 8.6 mm against 9.6 mm linearized), hence ±20 %. Measured: 10.52 mm in
-    // 6.7 .. 18.7 mm.
+    // gives 10.4 / 8.6 mm against 9.5 mm linearized), hence ±20 %. Measured: 10.33 mm in
+    // 6.7 .. 18.5 mm.
     let p = plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let per_mu_mm = 1e3 * d[0].hypot(d[1]);

@@ -183,8 +183,8 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
-    // error. Measured on the current plan: 2.74 mm / 0.35° against bounds of 3.8 mm / 0.75°,
-    // cos = +0.97 to ∂r/∂μ, i.e. as if μ were ~1.4 % *higher* for this mixed slide (MuJoCo's
+    // error. Measured on the current plan: 2.78 mm / 0.40° against bounds of 3.8 mm / 0.73°,
+    // cos = +0.97 to ∂r/∂μ, i.e. as if μ were ~1.5 % *higher* for this mixed slide (MuJoCo's
     // mixed slips leave the LS model's direction by ~10°, see identify-ls), not lower as in
     // translation. Part of such a miss is timing: T₁ and T₁+T₂ fall inside 2 ms control ticks
     // (re-solved with them on the tick grid, an experiment not kept, the 15 mm translation's

@@ -71,8 +71,9 @@ pub struct SqpOptions {
     /// iterates ride the active constraints at about the feasibility tolerance, so the count
     /// runs over iterates within ten times it (counting only feasible ones, as we did, it
     /// restarted at nearly every step and the test seldom fired). Along curved active
-    /// constraints the SQP creeps: on §IX-A the coarse search stops at iteration 99 of 150,
-    /// and the refined plan is 0.3834 s long against 0.3827 s with `stall_tol = 0`.
+    /// constraints the SQP creeps: on the 15 mm translation the coarse search stops at
+    /// iteration 103 of 150, and the refined plan is 0.1960 s long against 0.1951 s with
+    /// `stall_tol = 0`.
     pub stall_tol: f64,
     /// Nonmonotone acceptance (Toint's nonmonotone trust region): a step is judged against the
     /// largest merit of the current and the last `nonmonotone` accepted iterates (0: against
