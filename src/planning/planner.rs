@@ -806,8 +806,13 @@ fn forward_check(
     let model = PinchGrasp::new(params)?;
     let hand = WithHold { traj, hold: 0.1 };
     let opts = IntegratorOptions {
-        // RK4 between the knots and slip events; against a 0.1 ms step, on the §IX-A plan the
-        // final grasp moves by ~1e-9 m and the μ ± 5 % sensitivities by < 0.1 mm
+        // RK4 between the knots and slip events. Against a 0.025 ms step, on the §IX-A plan
+        // the final grasp at the planning μ moves by < 1e-7 mm, but at μ ∓ 5 % by 0.27 / 0.24
+        // mm (0.22° / 0.21°): there the slide does not end where the plan's does, and the
+        // relative twist decays towards zero over the sticking phase without reversing (no
+        // stop event), which a fixed step resolves to first order only (bounding each step's
+        // change of the twist by half its size, an experiment, cost 2000-4000× as much and
+        // cured only μ − 5 %)
         step: 5e-4,
         sample_interval: 0.01,
     };
