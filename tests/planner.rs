@@ -166,15 +166,30 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
 
 #[test]
 fn a_plan_that_fails_its_forward_check_is_not_returned() {
-    // every start's plan misses the goal by some 1e-5 mm in the forward model: with a zero
-    // tolerance each is rejected, all starts are tried, and the verdict is the forward check
-    let mut req = request(TRANSLATION.0, TRANSLATION.1, 0.16);
-    req.options.forward_tolerance_mm = 0.0;
-    req.options.forward_tolerance_deg = 0.0;
-    match plan(&req) {
-        Err(Error::ForwardCheckFailed {
-            error_mm, limit_mm, ..
-        }) => assert!(error_mm > 0.0 && limit_mm == 0.0),
-        other => panic!("expected the forward check to reject the plan: {other:?}"),
-    }
+    // every start's plan misses the goal by some 1e-5 mm in the forward model: with a
+    // tolerance of 1e-12 each is rejected, all starts are tried, and the verdict is the
+    // forward check's closest miss, so more starts never report a worse one
+    let verdict = |max_starts: usize| {
+        let mut req = request(TRANSLATION.0, TRANSLATION.1, 0.16);
+        req.options.forward_tolerance_mm = 1e-12;
+        req.options.forward_tolerance_deg = 1e-12;
+        req.options.max_starts = max_starts;
+        match plan(&req) {
+            Err(Error::ForwardCheckFailed {
+                error_mm,
+                error_deg,
+                limit_mm,
+                ..
+            }) => {
+                assert!(error_mm > 0.0 && limit_mm == 1e-12);
+                error_mm.max(error_deg)
+            }
+            other => panic!("expected the forward check to reject the plan: {other:?}"),
+        }
+    };
+    let (one, all) = (verdict(1), verdict(PlannerOptions::default().max_starts));
+    assert!(
+        all <= one,
+        "closest miss of all starts {all} > the first start's {one}"
+    );
 }

@@ -920,7 +920,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     // the least violating end point so far (refined where it was refined), for the verdict
     let mut best: Option<sqp::SqpReport> = None;
     let mut found = None;
-    // a feasible plan that failed its forward check: the verdict if no start succeeds
+    // the closest of the feasible plans that failed their forward check (miss in units of
+    // the tolerances, error): the verdict if no start succeeds
     let mut rejected = None;
     let mut starts = 0;
     for (_, g) in scored.iter().take(o.max_starts) {
@@ -973,12 +974,20 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
                 found = Some((end, traj, forward));
                 break;
             }
-            rejected = Some(Error::ForwardCheckFailed {
-                error_mm: forward.error_mm,
-                error_deg: forward.error_deg,
-                limit_mm: o.forward_tolerance_mm,
-                limit_deg: o.forward_tolerance_deg,
-            });
+            // the verdict names the closest miss (in units of the tolerances)
+            let miss = (forward.error_mm / o.forward_tolerance_mm)
+                .max(forward.error_deg / o.forward_tolerance_deg);
+            if rejected.as_ref().is_none_or(|&(m, _)| miss < m) {
+                rejected = Some((
+                    miss,
+                    Error::ForwardCheckFailed {
+                        error_mm: forward.error_mm,
+                        error_deg: forward.error_deg,
+                        limit_mm: o.forward_tolerance_mm,
+                        limit_deg: o.forward_tolerance_deg,
+                    },
+                ));
+            }
             continue;
         }
         if best
@@ -990,7 +999,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     }
     let Some(((rep, refine_iterations), traj, forward)) = found else {
         return Err(match (rejected, best) {
-            (Some(e), _) => e,
+            (Some((_, e)), _) => e,
             (None, Some(b)) => problem.infeasible(&b.x)?,
             (None, None) => Error::SolverFailed {
                 solver: "planner",
