@@ -326,7 +326,8 @@ pub fn solve(
             }
             continue;
         }
-        // the reference merit: the largest of the current and the recent iterates', at today's ν
+        // the reference merit: the largest of the current and the recent iterates', at the
+        // current ν
         let merit_cur = recent
             .iter()
             .map(|&(f, v)| f + merit_rho * v)
