@@ -65,7 +65,7 @@ def main():
         cpu = (after.children_user + after.children_system) - (
             before.children_user + before.children_system
         )
-        row = {"case": i, "init": init, "goal": goal, "mu": mu or "0.16", "cpu_s": cpu}
+        row = {"case": i, "init": init, "goal": goal, "mu": mu or "default", "cpu_s": cpu}
         if run.returncode == 0:
             plan = json.loads(run.stdout)
             row.update(t_total=plan["t_total"], iterations=plan["iterations"])
@@ -75,7 +75,7 @@ def main():
         results.append(row)
         if args.v:
             what = f"T {row['t_total']:.3f} s" if "t_total" in row else row["error"][:90]
-            print(f"{i:3d} {init:>22} -> {goal:<22} mu {row['mu']:<5} {cpu * 1e3:5.0f} ms  {what}")
+            print(f"{i:3d} {init:>22} -> {goal:<22} mu {row['mu']:<7} {cpu * 1e3:5.0f} ms  {what}")
     planned = [r for r in results if "t_total" in r]
     rejected = [r for r in results if "error" in r and "invalid" in r["error"]]
     print(
