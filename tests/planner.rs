@@ -2,8 +2,9 @@
 //! regrasps (a pure rotation at a lower μ, where it exists); each plan keeps Table I's
 //! limits on the dense 500 Hz trajectory and the friction margin in its sticking phases, passes
 //! an independent forward check (a plan that fails it is an error, not a result), is
-//! deterministic, and unreachable goals are errors naming the binding constraint; the coarse-to-fine search's plans keep every check at the full sampling
-//! density, as a search on the full problem's do.
+//! deterministic, and unreachable goals are errors naming the binding constraint; the
+//! coarse-to-fine search's plans keep every check at the full sampling density, as a search
+//! on the full problem's do.
 use nalgebra::Vector3;
 use slidegrasp::Error;
 use slidegrasp::arm::ArmConfig;

@@ -50,8 +50,8 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     // friction error; after that each correction misses by the same error's share of its
     // smaller slide, plus MuJoCo's millimetre-level scatter — whether that ends within 1 mm
     // in 3 iterations is not robust (measured: 12.17 -> 1.43 -> 3.39 mm, and with later SQP
-    // fixes 10.27 -> 0.59, 10.59 -> 0.63 and 10.52 -> 0.64 mm), so it is reported, not
-    // asserted.
+    // fixes 10.27 -> 0.59, 10.59 -> 0.63, 10.52 -> 0.64 and 10.33 -> 0.09 mm), so it is
+    // reported, not asserted.
     let s = scenario("repos-none.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(
@@ -79,7 +79,7 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
 
 #[test]
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
-    // Measured: 2.74 mm (0.35°), then 0.08 mm. MuJoCo's pads slide within 2 % of μ_true
+    // Measured: 2.78 mm (0.40°), then 0.10 mm. MuJoCo's pads slide within 2 % of μ_true
     // (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own
     // forward-model sensitivity): 2 % of μ is 3.8 mm for this plan.
     let s = scenario("matched.toml");
@@ -235,7 +235,7 @@ fn repeatability_batch_summarises_ten_seeded_trials() {
                 && spread.q3 <= spread.max
         );
     }
-    // measured: 100 % within 2 mm / 2° (median 9.7 mm after the first try, 1.0 mm after the second)
+    // measured: 100 % within 2 mm / 2° (median 9.3 mm after the first try, 0.8 mm after the second)
     assert!(b.success_rate >= 0.9, "{}", b.success_rate);
     assert!(b.error_mm[1].unwrap().median < b.error_mm[0].unwrap().median);
     // the same seed gives the same batch

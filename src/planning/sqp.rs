@@ -407,9 +407,9 @@ pub fn solve(
             cur = next;
             g = g_new;
             jac = jac_new;
-            if violation(&cur.c) <= opts.feasibility_tol
-                && best_feasible.as_ref().is_none_or(|b| cur.f < b.f)
-            {
+            let viol = violation(&cur.c);
+            let feasible = viol <= opts.feasibility_tol;
+            if feasible && best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
                 best_feasible = Some(Point {
                     z: cur.z.clone(),
                     f: cur.f,
@@ -418,10 +418,9 @@ pub fn solve(
             }
             // near feasible (the iterates ride the active constraints at about the
             // tolerance, some just outside it) and the objective has stopped moving
-            if violation(&cur.c) <= 10.0 * opts.feasibility_tol {
+            if viol <= 10.0 * opts.feasibility_tol {
                 history.push(cur.f);
                 let k = history.len();
-                let feasible = violation(&cur.c) <= opts.feasibility_tol;
                 if feasible && k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs())
                 {
                     status = SqpStatus::Converged;
