@@ -2,7 +2,8 @@
 //! solution whatever their asymmetry, a constrained optimum is met to the tolerances, and a
 //! feasible run stops as stalled exactly when its progress falls below the stall tolerance,
 //! and the Maratos example (a curved active constraint) converges with monotone and
-//! nonmonotone acceptance alike.
+//! nonmonotone acceptance alike; a Hessian model carried over from a solved problem reaches
+//! the same optimum in fewer iterations.
 use slidegrasp::Result;
 use slidegrasp::planning::sqp::{self, Nlp, SqpOptions, SqpStatus};
 
@@ -138,4 +139,55 @@ fn the_maratos_example_converges_to_its_optimum_monotone_or_not() {
             );
         }
     }
+}
+
+/// `min 100(x₀ − 1)² + (x₁ − 2)²`: curvatures 200 and 2, which a Hessian model started at `I`
+/// has to learn.
+struct Valley;
+
+impl Nlp for Valley {
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
+        Ok((
+            100.0 * (x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2),
+            vec![x[0] + x[1] - 10.0],
+        ))
+    }
+}
+
+#[test]
+fn a_warm_hessian_from_a_solved_problem_converges_in_fewer_iterations_to_the_same_optimum() {
+    let solve = |x0: &[f64], hessian| {
+        sqp::solve_warm(
+            &Valley,
+            x0,
+            &[-5.0, -5.0],
+            &[5.0, 5.0],
+            &[1.0, 1.0],
+            &SqpOptions::default(),
+            hessian,
+        )
+        .unwrap()
+    };
+    let first = solve(&[-2.0, 4.0], None);
+    assert_eq!(first.status, SqpStatus::Converged, "{first:?}");
+    // the learned model holds the valley's curvature ratio
+    let ratio = first.hessian[(0, 0)] / first.hessian[(1, 1)];
+    assert!(ratio > 10.0, "B = {}", first.hessian);
+    // measured: 4 iterations warm, 6 cold
+    let start = [1.4, 2.6];
+    let cold = solve(&start, None);
+    let warm = solve(&start, Some(&first.hessian));
+    for rep in [&cold, &warm] {
+        assert_eq!(rep.status, SqpStatus::Converged, "{rep:?}");
+        assert!(
+            (rep.x[0] - 1.0).abs() < 1e-4 && (rep.x[1] - 2.0).abs() < 1e-4,
+            "{rep:?}"
+        );
+    }
+    assert!(
+        warm.iterations < cold.iterations,
+        "warm {} vs cold {} iterations",
+        warm.iterations,
+        cold.iterations
+    );
 }

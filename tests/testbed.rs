@@ -1,7 +1,7 @@
 //! The MuJoCo testbed is a faithful world: the pinch presses with 2.06 / 2.54 N, holds without
 //! creep at rest and under 30 % of the friction limit, slides at μ_true within 2 % in every
-//! direction, and executes the §IX-A plan at μ_true = μ_plan to within what that 2 % and the
-//! plan's own μ-sensitivity explain.
+//! direction, and executes the §IX-A plan at μ_true = μ_plan (planned and controlled at 2 kHz) to
+//! within what that 2 % and the plan's own μ-sensitivity explain.
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 use slidegrasp::planning::{Phase, PlanRequest, plan};
@@ -174,21 +174,30 @@ fn sliding_friction_matches_mu_true_in_every_direction() {
 
 #[test]
 fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_explains() {
-    let req = PlanRequest::section_ix_a();
+    // Planned and executed at 2 kHz, not the paper's 500 Hz: a 2 ms control tick smears the
+    // plan's acceleration jumps at T₁ and T₁+T₂ over the tick they fall in, which moves the
+    // slip onset and adds a miss that depends on where in its tick T₁ falls. Measured on the
+    // current plan (T₁ 0.37 of a tick past a tick): 3.39 mm / 0.88° at 500 Hz; 2.66 mm /
+    // 0.30° at 2 kHz and the same at 5 kHz, so 2 kHz resolves the timing and what is left is
+    // the friction model's. (The plan before it, T₁ 0.87 of a tick in: 2.78 mm / 0.40° at
+    // 500 Hz.)
+    let mut req = PlanRequest::section_ix_a();
+    req.options.rate = 2000.0;
     let p = plan(&req).unwrap();
     let reference = JointReference::from_plan(&p);
     let mut tb = Testbed::new(&TestbedParams::default()).unwrap();
-    let rep = execute(&mut tb, &reference, &ExecutionOptions::default()).unwrap();
+    let opts = ExecutionOptions {
+        control_rate: 2000.0,
+        ..ExecutionOptions::default()
+    };
+    let rep = execute(&mut tb, &reference, &opts).unwrap();
     // One shot at μ_true = μ_plan misses by what MuJoCo's friction explains: its pads slide at
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
-    // error. Measured on the current plan: 2.78 mm / 0.40° against bounds of 3.8 mm / 0.73°,
-    // cos = +0.97 to ∂r/∂μ, i.e. as if μ were ~1.5 % *higher* for this mixed slide (MuJoCo's
-    // mixed slips leave the LS model's direction by ~10°, see identify-ls), not lower as in
-    // translation. Part of such a miss is timing: T₁ and T₁+T₂ fall inside 2 ms control ticks
-    // (re-solved with them on the tick grid, an experiment not kept, the 15 mm translation's
-    // one-shot miss went from 2.48 to 1.47 mm).
+    // error. Measured on the current plan: 2.66 mm / 0.30° against bounds of 3.8 mm / 0.72°,
+    // i.e. as if μ were ~1.5 % *higher* for this mixed slide (MuJoCo's mixed slips leave the
+    // LS model's direction by ~10-15°, see identify-ls), not lower as in translation.
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let d_xy = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let bound_mm = 1e3 * d_xy * 0.02 * req.params.mu;

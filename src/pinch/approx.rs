@@ -27,6 +27,11 @@ pub fn limit_surface_local(
     finger: Finger,
     gamma: f64,
 ) -> Result<EllipsoidLs> {
+    EllipsoidLs::new(a_m(params, finger, gamma)?)
+}
+
+/// The matrix `A_m = D⁻¹ A_e D⁻ᵀ` (eq. 50), after validating the parameters and γ.
+fn a_m(params: &PinchParams, finger: Finger, gamma: f64) -> Result<Matrix3<f64>> {
     params.validate()?;
     params.check_gamma(gamma)?;
     let f_n = params.normal_force(finger);
@@ -35,7 +40,7 @@ pub fn limit_surface_local(
     let k = kappa(params, finger, gamma);
     let a_e = Matrix3::from_diagonal(&Vector3::new(s1.powi(-2), s1.powi(-2), s3.powi(-2)));
     let d_inv = Matrix3::new(1.0, 0.0, -k, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-    EllipsoidLs::new(d_inv * a_e * d_inv.transpose())
+    Ok(d_inv * a_e * d_inv.transpose())
 }
 
 /// `A` (eq. 52): the pad limit surface in 𝓕⁺ for the pad centre at `r_f` from the CM
@@ -46,12 +51,12 @@ pub fn limit_surface(
     r_f: &Vector2<f64>,
 ) -> Result<EllipsoidLs> {
     let gamma = r_f.norm();
-    let local = limit_surface_local(params, finger, gamma)?;
+    let a_m = a_m(params, finger, gamma)?;
     let phi = r_f.y.atan2(r_f.x);
     let (s, c) = phi.sin_cos();
     // R^{𝓕′𝓕⁺} of eq. 51 is orthogonal, so R⁻¹ = Rᵀ and A = Rᵀ A_m R.
     let r = Matrix3::new(s, -c, 0.0, c, s, 0.0, 0.0, 0.0, 1.0);
-    let a = r.transpose() * local.a() * r;
+    let a = r.transpose() * a_m * r;
     EllipsoidLs::new(0.5 * (a + a.transpose()))
 }
 

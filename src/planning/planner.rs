@@ -70,8 +70,10 @@ pub struct PlannerOptions {
 /// Coarse-to-fine search. The SQP's progress from a start is limited by how far a step can go
 /// along curved active constraints, not by the cost of a step, so the starts are solved on the
 /// same problem sampled coarsely (about a quarter of the work per evaluation), and only the
-/// best end point is refined on the full problem. The refinement enforces every constraint at
-/// the full sampling density; a plan is feasible there or not returned.
+/// best end point is refined on the full problem, its SQP started from the search's final
+/// Hessian model ([`sqp::solve_warm`]: from `I`, the §IX-A refinement took 15 iterations, now
+/// 6). The refinement enforces every constraint at the full sampling density; a plan is
+/// feasible there or not returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoarseSearch {
     /// Constraint samples per phase of the search problem.
@@ -897,26 +899,44 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let mut evaluations = 0;
     // the full problem from a coarse end point, repeated in rounds while the full sampling
     // still finds it violated, up to the search's iteration budget: (report, iterations)
-    let refine =
-        |c: CoarseSearch, x: &[f64], evaluations: &mut usize| -> Result<(sqp::SqpReport, usize)> {
-            let first = SqpOptions {
-                max_iterations: c.refine_iterations,
-                ..o.sqp
-            };
-            let mut r = sqp::solve(&problem, x, &lower, &upper, &scale, &first)?;
-            *evaluations += r.evaluations;
-            let mut its = r.iterations;
-            let again = SqpOptions {
-                max_iterations: c.refine_iterations.max(10),
-                ..o.sqp
-            };
-            while r.max_violation > o.sqp.feasibility_tol && its < o.sqp.max_iterations {
-                r = sqp::solve(&problem, &r.x, &lower, &upper, &scale, &again)?;
-                *evaluations += r.evaluations;
-                its += r.iterations;
-            }
-            Ok((r, its))
+    let refine = |c: CoarseSearch,
+                  from: &sqp::SqpReport,
+                  evaluations: &mut usize|
+     -> Result<(sqp::SqpReport, usize)> {
+        let first = SqpOptions {
+            max_iterations: c.refine_iterations,
+            ..o.sqp
         };
+        let mut r = sqp::solve_warm(
+            &problem,
+            &from.x,
+            &lower,
+            &upper,
+            &scale,
+            &first,
+            Some(&from.hessian),
+        )?;
+        *evaluations += r.evaluations;
+        let mut its = r.iterations;
+        let again = SqpOptions {
+            max_iterations: c.refine_iterations.max(10),
+            ..o.sqp
+        };
+        while r.max_violation > o.sqp.feasibility_tol && its < o.sqp.max_iterations {
+            r = sqp::solve_warm(
+                &problem,
+                &r.x,
+                &lower,
+                &upper,
+                &scale,
+                &again,
+                Some(&r.hessian),
+            )?;
+            *evaluations += r.evaluations;
+            its += r.iterations;
+        }
+        Ok((r, its))
+    };
     // the least violating end point so far (refined where it was refined), for the verdict
     let mut best: Option<sqp::SqpReport> = None;
     let mut found = None;
@@ -945,7 +965,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         // violated moves the search on to the next start
         let end = match o.coarse {
             Some(c) if rep.max_violation <= o.sqp.feasibility_tol => {
-                let Ok((r, its)) = refine(c, &rep.x, &mut evaluations) else {
+                let Ok((r, its)) = refine(c, &rep, &mut evaluations) else {
                     continue;
                 };
                 (

@@ -4,7 +4,8 @@
 //! Each iteration linearises (forward differences of [`Nlp::surrogate`], which may replace
 //! inner solves by their linearization), solves the elastic QP
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
-//! (rows with `cⱼ` far from active are left out), and accepts the step by the ℓ₁ merit
+//! (rows with `cⱼ` far from active are left out, and only rows violated at the current point
+//! get a slack: `p = 0, tⱼ = cⱼ` is then feasible, and the rows that hold stay hard), and accepts the step by the ℓ₁ merit
 //! `f + ν Σ max(0, cⱼ)`, against the largest merit of the last few iterates (nonmonotone,
 //! [`SqpOptions::nonmonotone`]); a rejected step gets a second-order correction. The merit's weight
 //! ν tracks the QP's multipliers (ν ≥ 2 max λⱼ, and ρ while the elastic slack is in use); a
@@ -55,9 +56,8 @@ pub struct SqpOptions {
     /// Forward-difference step in scaled variables.
     pub fd_step: f64,
     /// Constraints with `cⱼ < −active_window` are left out of the QP (a step that violates
-    /// one is caught by the merit test). Each row costs the QP a slack variable: on the
-    /// planner, 0.15 instead of 0.3 takes the rows from ~50 to ~20 and a QP from ~0.33 to
-    /// ~0.2 ms.
+    /// one is caught by the merit test). On the planner, 0.15 instead of 0.3 takes the rows
+    /// from ~50 to ~20 and a QP from ~0.33 to ~0.2 ms (when each row still had a slack).
     pub active_window: f64,
     /// Initial trust-region radius (scaled).
     pub initial_radius: f64,
@@ -134,6 +134,9 @@ pub struct SqpReport {
     pub evaluations: usize,
     /// Status.
     pub status: SqpStatus,
+    /// The damped-BFGS model `B` of the Lagrangian Hessian at the end (scaled variables):
+    /// a warm start for a related problem ([`solve_warm`]).
+    pub hessian: DMatrix<f64>,
 }
 
 struct Point {
@@ -173,6 +176,20 @@ pub fn solve(
     scale: &[f64],
     opts: &SqpOptions,
 ) -> Result<SqpReport> {
+    solve_warm(nlp, x0, lower, upper, scale, opts, None)
+}
+
+/// [`solve`] with the Hessian model started at `hessian` (an n × n positive definite matrix
+/// in scaled variables, e.g. [`SqpReport::hessian`] of a related problem) instead of `I`.
+pub fn solve_warm(
+    nlp: &dyn Nlp,
+    x0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    scale: &[f64],
+    opts: &SqpOptions,
+    hessian: Option<&DMatrix<f64>>,
+) -> Result<SqpReport> {
     let n = x0.len();
     let sc = DVector::from_column_slice(scale);
     let lb = DVector::from_column_slice(lower).component_div(&sc);
@@ -201,7 +218,10 @@ pub fn solve(
         f: f0,
         c: c0,
     };
-    let mut b = DMatrix::<f64>::identity(n, n);
+    let mut b = match hessian {
+        Some(h) if h.shape() == (n, n) => h.clone(),
+        _ => DMatrix::<f64>::identity(n, n),
+    };
     let mut rho = 100.0f64;
     let mut merit_rho = 0.0f64;
     let mut radius = opts.initial_radius;
@@ -461,6 +481,7 @@ pub fn solve(
         iterations,
         evaluations: evaluations.into_inner(),
         status,
+        hessian: b,
     })
 }
 
@@ -486,7 +507,11 @@ fn solve_qp(
 ) -> Result<QpSolution> {
     let n = g.len();
     let ma = active.len();
-    let nv = n + ma;
+    // elastic slacks only on the rows violated at p = 0: p = 0 with tⱼ = cⱼ stays feasible,
+    // and a row that holds at the current point stays a hard row
+    let elastic: Vec<usize> = (0..ma).filter(|&k| c[active[k]] > 0.0).collect();
+    let me = elastic.len();
+    let nv = n + me;
     // P: upper triangle of blockdiag(B, 0)
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..n {
@@ -501,10 +526,11 @@ fn solve_qp(
     }
     let p_mat = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
     let mut q = g.iter().copied().collect::<Vec<_>>();
-    q.extend(std::iter::repeat_n(rho, ma));
-    // rows: Jp − t ≤ −c (ma), −t ≤ 0 (ma), then per variable p ≤ hi, −p ≤ −lo (2n)
+    q.extend(std::iter::repeat_n(rho, me));
+    // rows: Jp − t ≤ −c (ma, t only on the elastic ones), −t ≤ 0 (me), then per variable
+    // p ≤ hi, −p ≤ −lo (2n)
     let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-    let mut rhs = Vec::with_capacity(2 * ma + 2 * n);
+    let mut rhs = Vec::with_capacity(ma + me + 2 * n);
     for (k, &j) in active.iter().enumerate() {
         for i in 0..n {
             let v = jac[(j, i)];
@@ -514,31 +540,32 @@ fn solve_qp(
                 av.push(v);
             }
         }
-        ai.push(k);
-        aj.push(n + k);
-        av.push(-1.0);
         rhs.push(-c[j]);
     }
-    for k in 0..ma {
-        ai.push(ma + k);
-        aj.push(n + k);
+    for (e, &k) in elastic.iter().enumerate() {
+        ai.push(k);
+        aj.push(n + e);
+        av.push(-1.0);
+        ai.push(ma + e);
+        aj.push(n + e);
         av.push(-1.0);
         rhs.push(0.0);
     }
+    let r0 = ma + me;
     for i in 0..n {
         let hi = radius.min(ub[i] - z[i]).max(0.0);
         let lo = (-radius).max(lb[i] - z[i]).min(0.0);
-        ai.push(2 * ma + 2 * i);
+        ai.push(r0 + 2 * i);
         aj.push(i);
         av.push(1.0);
         rhs.push(hi);
-        ai.push(2 * ma + 2 * i + 1);
+        ai.push(r0 + 2 * i + 1);
         aj.push(i);
         av.push(-1.0);
         rhs.push(-lo);
     }
-    let a_mat = CscMatrix::new_from_triplets(2 * ma + 2 * n, nv, ai, aj, av);
-    let cones = [SupportedConeT::NonnegativeConeT(2 * ma + 2 * n)];
+    let a_mat = CscMatrix::new_from_triplets(r0 + 2 * n, nv, ai, aj, av);
+    let cones = [SupportedConeT::NonnegativeConeT(r0 + 2 * n)];
     // a subproblem's step is judged by the merit test, not by its own accuracy
     let (x, z) = crate::friction::solve_conic(
         &p_mat,
