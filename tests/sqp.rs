@@ -3,7 +3,7 @@
 //! feasible run stops as stalled exactly when its progress falls below the stall tolerance,
 //! and the Maratos example (a curved active constraint) converges with monotone and
 //! nonmonotone acceptance alike; a Hessian model carried over from a solved problem reaches
-//! the same optimum in fewer iterations.
+//! the same optimum in fewer iterations (one of the wrong size is an error).
 use slidegrasp::Result;
 use slidegrasp::planning::sqp::{self, Nlp, SqpOptions, SqpStatus};
 
@@ -190,4 +190,21 @@ fn a_warm_hessian_from_a_solved_problem_converges_in_fewer_iterations_to_the_sam
         warm.iterations,
         cold.iterations
     );
+}
+
+#[test]
+fn a_warm_hessian_of_the_wrong_size_is_an_error_naming_it() {
+    let h = nalgebra::DMatrix::<f64>::identity(3, 3);
+    let e = sqp::solve_warm(
+        &Valley,
+        &[0.0, 0.0],
+        &[-5.0, -5.0],
+        &[5.0, 5.0],
+        &[1.0, 1.0],
+        &SqpOptions::default(),
+        Some(&h),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("hessian") && e.contains("2 × 2"), "{e}");
 }

@@ -219,8 +219,15 @@ pub fn solve_warm(
         c: c0,
     };
     let mut b = match hessian {
-        Some(h) if h.shape() == (n, n) => h.clone(),
-        _ => DMatrix::<f64>::identity(n, n),
+        None => DMatrix::<f64>::identity(n, n),
+        Some(h) if h.shape() == (n, n) && h.iter().all(|v| v.is_finite()) => h.clone(),
+        Some(h) => {
+            return Err(Error::InvalidInput {
+                field: "hessian".into(),
+                value: format!("{} × {} matrix", h.nrows(), h.ncols()),
+                limit: format!("{n} × {n} (one row and column per variable), finite"),
+            });
+        }
     };
     let mut rho = 100.0f64;
     let mut merit_rho = 0.0f64;
