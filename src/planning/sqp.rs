@@ -5,18 +5,19 @@
 //! inner solves by their linearization), solves the elastic QP
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out, and only rows violated at the current point
-//! get a slack: `p = 0, tⱼ = cⱼ` is then feasible, and the rows that hold stay hard), and accepts the step by the ℓ₁ merit
-//! `f + ν Σ max(0, cⱼ)`, against the largest merit of the last few iterates (nonmonotone,
-//! [`SqpOptions::nonmonotone`]); a rejected step gets a second-order correction. The merit's weight
-//! ν tracks the QP's multipliers (ν ≥ 2 max λⱼ, and ρ while the elastic slack is in use); a
-//! fixed large ν (we had ν ≥ ρ = 100) turns the second-order violation a step along curved
-//! active constraints makes into a loss that caps the trust region (the Maratos effect): the
-//! §IX-A search crawled at steps of ~1e-4 and ended at T_total 0.478 s, not 0.393 s. B is a
-//! damped-BFGS approximation of the Lagrangian Hessian. The elastic slack `t` keeps an
-//! infeasible linearisation solvable, so a problem without a feasible point ends with its
-//! least violation and the constraint that binds, not a stall. Since the iterates ride the
-//! active constraints at about the feasibility tolerance, the answer is the feasible iterate
-//! of least objective (if any), not merely the last.
+//! get a slack: `p = 0, tⱼ = cⱼ` is then feasible, and the rows that hold stay hard), and
+//! accepts the step by the ℓ₁ merit `f + ν Σ max(0, cⱼ)`, against the largest merit of the
+//! last few iterates (nonmonotone, [`SqpOptions::nonmonotone`]); a rejected step gets a
+//! second-order correction. The merit's weight ν tracks the QP's multipliers (ν ≥ 2 max λⱼ,
+//! and ρ while the elastic slack is in use); a fixed large ν (we had ν ≥ ρ = 100) turns the
+//! second-order violation a step along curved active constraints makes into a loss that caps
+//! the trust region (the Maratos effect): the §IX-A search crawled at steps of ~1e-4 and
+//! ended at T_total 0.478 s, not 0.393 s. B is a damped-BFGS approximation of the Lagrangian
+//! Hessian, started at `I` or at a related problem's ([`solve_warm`]). The elastic slack `t`
+//! keeps an infeasible linearisation solvable, so a problem without a feasible point ends
+//! with its least violation and the constraint that binds, not a stall. Since the iterates
+//! ride the active constraints at about the feasibility tolerance, the answer is the feasible
+//! iterate of least objective (if any), not merely the last.
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
