@@ -35,7 +35,8 @@ pub struct PinchParams {
     pub a: f64,
     /// Coulomb friction coefficient μ used by the model.
     pub mu: f64,
-    /// Torsional constant c of the soft-finger ellipsoid, `s₃ = c a μ |f_N|` (eq. 44; 0.63 from the paper's ref. \[25\]).
+    /// Torsional constant c of the soft-finger ellipsoid, `s₃ = c a μ |f_N|` (eq. 44; 0.63
+    /// from the paper's ref. \[25\]).
     pub c: f64,
 }
 
