@@ -1073,14 +1073,14 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let run = |params: PinchParams| {
         forward_check(&traj, params, &req.r_init, &req.r_goal).map_err(|e| e.to_string())
     };
-    let mu_minus = run(PinchParams {
-        mu: p.mu * (1.0 - dlt),
-        ..*p
-    });
-    let mu_plus = run(PinchParams {
-        mu: p.mu * (1.0 + dlt),
-        ..*p
-    });
+    // the four perturbed worlds are independent: integrated in parallel (rayon; in order, with
+    // identical results, in a one-thread pool)
+    let with_mu = |f: f64| PinchParams { mu: p.mu * f, ..*p };
+    let with_s = |f: f64| PinchParams { s: p.s * f, ..*p };
+    let ((mu_minus, mu_plus), (normal_minus, normal_plus)) = rayon::join(
+        || rayon::join(|| run(with_mu(1.0 - dlt)), || run(with_mu(1.0 + dlt))),
+        || rayon::join(|| run(with_s(1.0 - dlt)), || run(with_s(1.0 + dlt))),
+    );
     let d_r_final_d_mu = match (&mu_minus, &mu_plus) {
         (Ok(a), Ok(b)) => {
             Some([0, 1, 2].map(|i| (b.final_r_b[i] - a.final_r_b[i]) / (2.0 * dlt * p.mu)))
@@ -1092,14 +1092,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         mu_minus,
         mu_plus,
         d_r_final_d_mu,
-        normal_minus: run(PinchParams {
-            s: p.s * (1.0 - dlt),
-            ..*p
-        }),
-        normal_plus: run(PinchParams {
-            s: p.s * (1.0 + dlt),
-            ..*p
-        }),
+        normal_minus,
+        normal_plus,
     };
     Ok(Plan {
         request: req.clone(),
