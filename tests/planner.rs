@@ -101,7 +101,8 @@ fn planning_is_deterministic() {
     let b = plan(&req).unwrap();
     assert_eq!(a.vars.to_vec(), b.vars.to_vec());
     assert_eq!(a.iterations, b.iterations);
-    // the difference quotients run in parallel; one thread gives the very same plan
+    // the difference quotients and the sensitivity's forward checks run in parallel; one
+    // thread gives the very same plan and sensitivity
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -109,6 +110,7 @@ fn planning_is_deterministic() {
     let c = one.install(|| plan(&req).unwrap());
     assert_eq!(a.vars.to_vec(), c.vars.to_vec());
     assert_eq!(a.evaluations, c.evaluations);
+    assert_eq!(a.sensitivity, c.sensitivity);
 }
 
 #[test]
