@@ -897,45 +897,30 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (lower, upper, scale) = bounds_and_scale();
     let mut evaluations = 0;
-    // the full problem from a coarse end point, repeated in rounds while the full sampling
-    // still finds it violated, up to the search's iteration budget: (report, iterations)
+    // the full problem from a coarse end point, repeated in rounds (each warm-started from the
+    // last one's Hessian model) while the full sampling still finds it violated, up to the
+    // search's iteration budget: (report, iterations)
     let refine = |c: CoarseSearch,
                   from: &sqp::SqpReport,
                   evaluations: &mut usize|
      -> Result<(sqp::SqpReport, usize)> {
-        let first = SqpOptions {
-            max_iterations: c.refine_iterations,
-            ..o.sqp
-        };
-        let mut r = sqp::solve_warm(
-            &problem,
-            &from.x,
-            &lower,
-            &upper,
-            &scale,
-            &first,
-            Some(&from.hessian),
-        )?;
-        *evaluations += r.evaluations;
-        let mut its = r.iterations;
-        let again = SqpOptions {
-            max_iterations: c.refine_iterations.max(10),
-            ..o.sqp
-        };
-        while r.max_violation > o.sqp.feasibility_tol && its < o.sqp.max_iterations {
-            r = sqp::solve_warm(
-                &problem,
-                &r.x,
-                &lower,
-                &upper,
-                &scale,
-                &again,
-                Some(&r.hessian),
-            )?;
+        let (mut x, mut hessian) = (from.x.clone(), from.hessian.clone());
+        let mut max_iterations = c.refine_iterations;
+        let mut its = 0;
+        loop {
+            let round = SqpOptions {
+                max_iterations,
+                ..o.sqp
+            };
+            let r = sqp::solve_warm(&problem, &x, &lower, &upper, &scale, &round, Some(&hessian))?;
             *evaluations += r.evaluations;
             its += r.iterations;
+            if r.max_violation <= o.sqp.feasibility_tol || its >= o.sqp.max_iterations {
+                return Ok((r, its));
+            }
+            max_iterations = c.refine_iterations.max(10);
+            (x, hessian) = (r.x, r.hessian);
         }
-        Ok((r, its))
     };
     // the least violating end point so far (refined where it was refined), for the verdict
     let mut best: Option<sqp::SqpReport> = None;

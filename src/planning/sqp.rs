@@ -135,8 +135,9 @@ pub struct SqpReport {
     pub evaluations: usize,
     /// Status.
     pub status: SqpStatus,
-    /// The damped-BFGS model `B` of the Lagrangian Hessian at the end (scaled variables):
-    /// a warm start for a related problem ([`solve_warm`]).
+    /// The damped-BFGS model `B` of the Lagrangian Hessian at the last iterate (scaled
+    /// variables; `x` may be an earlier, better feasible iterate): a warm start for a related
+    /// problem ([`solve_warm`]).
     pub hessian: DMatrix<f64>,
 }
 
