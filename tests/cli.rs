@@ -320,8 +320,8 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     // At matched friction the plan lands closer than the forward model says it would in a
     // world 5 % off (its own sensitivity, 2.68-2.93 mm): MuJoCo's pads slide within 2 % of
     // μ_true (tests/testbed.rs), and the plan's phase boundaries fall inside 2 ms control
-    // ticks. Measured 1.26 mm (1.28 mm on session 6's plan, 2.48 mm on session 4's; with the boundaries re-solved
-    // onto the tick grid, an experiment not kept, 1.47 mm).
+    // ticks. Measured 1.26 mm (1.28 mm on session 6's plan, 2.48 mm on session 4's; with the
+    // boundaries re-solved onto the tick grid, an experiment not kept, 1.47 mm).
     let sens = &planned["sensitivity"];
     let band = sens["mu_minus"]["error_mm"]
         .as_f64()

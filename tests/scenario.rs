@@ -81,8 +81,8 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
     // Measured: 3.39 mm (0.88°), then 0.25 mm (session 6's plan: 2.78 mm, 0.40°; the 500 Hz
     // ticks' share of the miss depends on the plan, tests/testbed.rs). MuJoCo's pads slide
-    // within 2 % of μ_true (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own
-    // forward-model sensitivity): 2 % of μ is 3.8 mm for this plan.
+    // within 2 % of μ_true (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per
+    // unit μ (its own forward-model sensitivity): 2 % of μ is 3.8 mm for this plan.
     let s = scenario("matched.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(r.success && r.iterations.len() <= 3, "{r:#?}");

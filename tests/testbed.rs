@@ -1,7 +1,7 @@
 //! The MuJoCo testbed is a faithful world: the pinch presses with 2.06 / 2.54 N, holds without
 //! creep at rest and under 30 % of the friction limit, slides at μ_true within 2 % in every
-//! direction, and executes the §IX-A plan at μ_true = μ_plan (planned and controlled at 2 kHz) to
-//! within what that 2 % and the plan's own μ-sensitivity explain.
+//! direction, and executes the §IX-A plan at μ_true = μ_plan (planned and controlled at
+//! 2 kHz) to within what that 2 % and the plan's own μ-sensitivity explain.
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 use slidegrasp::planning::{Phase, PlanRequest, plan};
@@ -177,10 +177,11 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // Planned and executed at 2 kHz, not the paper's 500 Hz: a 2 ms control tick smears the
     // plan's acceleration jumps at T₁ and T₁+T₂ over the tick they fall in, which moves the
     // slip onset and adds a miss that depends on where in its tick T₁ falls. Measured on the
-    // current plan (T₁ 0.37 of a tick past a tick): 3.39 mm / 0.88° at 500 Hz; 2.66 mm /
-    // 0.30° at 2 kHz and the same at 5 kHz, so 2 kHz resolves the timing and what is left is
-    // the friction model's. (The plan before it, T₁ 0.87 of a tick in: 2.78 mm / 0.40° at
-    // 500 Hz.)
+    // current plan (T₁ 0.37 of a tick past a tick): 3.39 mm / 0.88° at 500 Hz (`slidegrasp
+    // simulate`, README); 2.66 mm / 0.30° at 2 kHz (this test prints it: `cargo test --release
+    // --test testbed one_shot -- --nocapture`) and the same at 5 kHz (a temporary test, not
+    // kept), so 2 kHz resolves the timing and what is left is the friction model's. (The plan
+    // before it, T₁ 0.87 of a tick in: 2.78 mm / 0.40° at 500 Hz.)
     let mut req = PlanRequest::section_ix_a();
     req.options.rate = 2000.0;
     let p = plan(&req).unwrap();
@@ -191,6 +192,10 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
         ..ExecutionOptions::default()
     };
     let rep = execute(&mut tb, &reference, &opts).unwrap();
+    eprintln!(
+        "one shot at 2 kHz: {:.2} mm / {:.2} deg",
+        rep.final_error_mm, rep.final_error_deg
+    );
     // One shot at μ_true = μ_plan misses by what MuJoCo's friction explains: its pads slide at
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
