@@ -35,9 +35,23 @@ const ROTATION_MU: f64 = 0.08;
 fn checked_plan(req: &PlanRequest) -> Plan {
     let p = plan(req).unwrap();
     let cfg = &req.arm;
-    // dense 500 Hz samples cover the whole motion
+    // dense 500 Hz samples cover the lead-in rest and the whole motion, and T₁ is a sample
     let total = p.vars.t1 + p.vars.t2 + p.vars.t3;
-    assert!((p.samples.last().unwrap().t - total).abs() < 1e-12);
+    assert!(p.lead_in >= 0.0 && p.lead_in < 1.0 / 500.0);
+    assert!((p.samples.last().unwrap().t - (p.lead_in + total)).abs() < 1e-12);
+    let t1 = p.lead_in + p.vars.t1;
+    // (to 10⁻⁶ of a sample interval: a T₁ that close to the grid gets no lead-in)
+    assert!(
+        p.samples.iter().any(|s| (s.t - t1).abs() <= 1e-6 / 500.0),
+        "T1 is a sample"
+    );
+    for s in p.samples.iter().filter(|s| s.t < p.lead_in) {
+        assert!(
+            s.joints.qd.norm() == 0.0 && s.joints.qdd.norm() == 0.0,
+            "rest at {}",
+            s.t
+        );
+    }
     assert!(
         p.samples
             .windows(2)

@@ -1,7 +1,7 @@
 //! The MuJoCo testbed is a faithful world: the pinch presses with 2.06 / 2.54 N, holds without
 //! creep at rest and under 30 % of the friction limit, slides at μ_true within 2 % in every
-//! direction, and executes the §IX-A plan at μ_true = μ_plan (planned and controlled at
-//! 2 kHz) to within what that 2 % and the plan's own μ-sensitivity explain.
+//! direction, and executes the §IX-A plan at μ_true = μ_plan (at 500 Hz, T₁ on a control
+//! tick) to within what that 2 % and the plan's own μ-sensitivity explain.
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 use slidegrasp::planning::{Phase, PlanRequest, plan};
@@ -174,34 +174,30 @@ fn sliding_friction_matches_mu_true_in_every_direction() {
 
 #[test]
 fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_explains() {
-    // Planned and executed at 2 kHz, not the paper's 500 Hz: a 2 ms control tick smears the
-    // plan's acceleration jumps at T₁ and T₁+T₂ over the tick they fall in, which moves the
-    // slip onset and adds a miss that depends on where in its tick T₁ falls. Measured on the
-    // current plan (T₁ 0.37 of a tick past a tick): 3.39 mm / 0.88° at 500 Hz (`slidegrasp
-    // simulate`, README); 2.66 mm / 0.30° at 2 kHz (this test prints it: `cargo test --release
-    // --test testbed one_shot -- --nocapture`) and the same at 5 kHz (a temporary test, not
-    // kept), so 2 kHz resolves the timing and what is left is the friction model's. (The plan
-    // before it, T₁ 0.87 of a tick in: 2.78 mm / 0.40° at 500 Hz.)
-    let mut req = PlanRequest::section_ix_a();
-    req.options.rate = 2000.0;
+    // At the paper's 500 Hz, with the plan's samples aligned so that T₁ falls on a control
+    // tick (`align_slide_start`, the default). A 2 ms tick smears an acceleration jump inside
+    // it, which moves the slip onset: the same plan unaligned (T₁ 0.37 of a tick past one)
+    // misses by 3.39 mm / 0.88° (`slidegrasp plan --no-align … --out g.csv`, `slidegrasp
+    // simulate --plan g.csv`), beyond this test's bound; shifted through a whole tick the
+    // miss runs 2.49-3.41 mm / 0.13-0.88°, least with T₁ on the tick (README, "Control ticks").
+    // This test prints its figures: `cargo test --release --test testbed one_shot --
+    // --nocapture`.
+    let req = PlanRequest::section_ix_a();
     let p = plan(&req).unwrap();
     let reference = JointReference::from_plan(&p);
     let mut tb = Testbed::new(&TestbedParams::default()).unwrap();
-    let opts = ExecutionOptions {
-        control_rate: 2000.0,
-        ..ExecutionOptions::default()
-    };
+    let opts = ExecutionOptions::default();
     let rep = execute(&mut tb, &reference, &opts).unwrap();
     eprintln!(
-        "one shot at 2 kHz: {:.2} mm / {:.2} deg",
+        "one shot at 500 Hz: {:.2} mm / {:.2} deg",
         rep.final_error_mm, rep.final_error_deg
     );
     // One shot at μ_true = μ_plan misses by what MuJoCo's friction explains: its pads slide at
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
-    // error. Measured on the current plan: 2.66 mm / 0.30° against bounds of 3.8 mm / 0.72°,
-    // i.e. as if μ were ~1.5 % *higher* for this mixed slide (MuJoCo's mixed slips leave the
+    // error. Measured on the current plan: 2.47 mm / 0.12° against bounds of 3.8 mm / 0.72°,
+    // i.e. as if μ were ~1.3 % *higher* for this mixed slide (MuJoCo's mixed slips leave the
     // LS model's direction by ~10-15°, see identify-ls), not lower as in translation.
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let d_xy = (d[0] * d[0] + d[1] * d[1]).sqrt();
@@ -371,7 +367,7 @@ fn the_hand_meets_the_planned_velocity_across_the_acceleration_jumps() {
     })
     .unwrap();
     let rep = execute(&mut tb, &reference, &ExecutionOptions::default()).unwrap();
-    for knot in [p.vars.t1, p.vars.t1 + p.vars.t2] {
+    for knot in [p.lead_in + p.vars.t1, p.lead_in + p.vars.t1 + p.vars.t2] {
         let before = p.samples.iter().rev().find(|s| s.t < knot).unwrap();
         let after = p.samples.iter().find(|s| s.t > knot).unwrap();
         let jump = (after.joints.qdd - before.joints.qdd).amax();

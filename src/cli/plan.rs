@@ -36,6 +36,11 @@ pub struct PlanArgs {
     /// Output sampling rate (Hz).
     #[arg(long, default_value_t = 500.0)]
     pub rate: f64,
+    /// Start the samples at the motion's start instead of after the lead-in rest that puts
+    /// T1 on a sample instant (a controller ticking at --rate then switches to the slide's
+    /// acceleration exactly at T1).
+    #[arg(long = "no-align")]
+    pub no_align: bool,
     /// Write the sampled plan to this CSV (SI units, radians).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -144,6 +149,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
             objective: args.objective,
             margin: args.margin,
             rate: args.rate,
+            align_slide_start: !args.no_align,
             ..PlannerOptions::default()
         },
     };
@@ -181,6 +187,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         "objective": args.objective,
         "t1": p.vars.t1, "t2": p.vars.t2, "t3": p.vars.t3,
         "t_total": p.vars.t1 + p.vars.t2 + p.vars.t3,
+        "lead_in": p.lead_in,
         "solve_ms": p.solve_ms,
         "optimize_ms": p.optimize_ms,
         "iterations": p.iterations,

@@ -51,6 +51,11 @@ pub struct PlannerOptions {
     pub effort_weight: f64,
     /// Output sampling rate (Hz); 500 is the paper's control rate.
     pub rate: f64,
+    /// Start the samples with a rest ([`Plan::lead_in`], less than one sample interval) so
+    /// that T₁ falls on a sample instant. A controller ticking at `rate` then switches the
+    /// hand's acceleration to the slide's exactly at T₁; inside a tick, the switch is smeared
+    /// over the tick and the miss depends on where in it T₁ falls (README, "Control ticks").
+    pub align_slide_start: bool,
     /// Relative perturbation for the μ and normal-force sensitivity (0.05 = ±5 %).
     pub sensitivity_delta: f64,
     /// A plan whose forward check misses by more than this (mm) is rejected.
@@ -108,6 +113,7 @@ impl Default for PlannerOptions {
             slide_intervals: 200,
             effort_weight: 1e-3,
             rate: 500.0,
+            align_slide_start: true,
             sensitivity_delta: 0.05,
             forward_tolerance_mm: 0.5,
             forward_tolerance_deg: 0.5,
@@ -223,7 +229,11 @@ pub struct Plan {
     pub max_utilization: f64,
     /// Highest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max on the dense samples.
     pub max_joint_ratio: [f64; 2],
-    /// Samples at `options.rate`.
+    /// Rest at the start pose before the motion (s), less than one sample interval: with
+    /// [`PlannerOptions::align_slide_start`] it puts the slide's start T₁ on a sample instant.
+    pub lead_in: f64,
+    /// Samples at `options.rate`, from the start of the lead-in (the plan's time `t` is at
+    /// sample time `lead_in + t`).
     pub samples: Vec<PlanSample>,
     /// The forward check at the planning μ.
     pub forward: ForwardCheck,
@@ -1014,8 +1024,20 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     };
     let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
     let vars = traj.vars;
-    // dense resampling at the output rate
-    let total = traj.total();
+    // dense resampling at the output rate, after a rest of `lead_in` that puts T₁ on a sample
+    let lead_in = if o.align_slide_start {
+        // T₁ in sample intervals; one within 10⁻⁶ of the grid needs no rest
+        let k1 = vars.t1 * o.rate;
+        let k1 = if (k1 - k1.round()).abs() < 1e-6 {
+            k1.round()
+        } else {
+            k1.ceil()
+        };
+        (k1 / o.rate - vars.t1).max(0.0)
+    } else {
+        0.0
+    };
+    let total = lead_in + traj.total();
     let n = (total * o.rate).ceil() as usize;
     let mut samples = Vec::with_capacity(n + 1);
     let mut q_ref: Option<Vector3<f64>> = None;
@@ -1023,8 +1045,13 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let mut ratio = [0.0f64; 2];
     for k in 0..=n {
         let t = (k as f64 / o.rate).min(total);
-        let phase = traj.phase_at(t);
-        let pt = traj.point(phase, t);
+        let phase = traj.phase_at((t - lead_in).max(0.0));
+        let mut pt = traj.point(phase, (t - lead_in).max(0.0));
+        if t < lead_in {
+            // at rest at the start pose (stick 1 starts from rest, eq. 34)
+            pt.qdd_o = Vector3::zeros();
+            pt.hand.qdd = Vector3::zeros();
+        }
         let js = arm.joint_state(&pt.hand, q_ref.as_ref())?;
         q_ref = Some(js.q);
         let utilization = match problem.sticking_gls(phase) {
@@ -1093,6 +1120,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         optimize_ms,
         max_utilization: max_util,
         max_joint_ratio: ratio,
+        lead_in,
         samples,
         forward,
         sensitivity,
