@@ -319,9 +319,8 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     let e = v["final_error_mm"].as_f64().unwrap();
     // At matched friction the plan lands closer than the forward model says it would in a
     // world 5 % off (its own sensitivity, 2.68-2.93 mm): MuJoCo's pads slide within 2 % of
-    // μ_true (tests/testbed.rs), and the plan's phase boundaries fall inside 2 ms control
-    // ticks. Measured 1.26 mm (1.28 mm on session 6's plan, 2.48 mm on session 4's; with the
-    // boundaries re-solved onto the tick grid, an experiment not kept, 1.47 mm).
+    // μ_true (tests/testbed.rs). Measured 1.26 mm, T1 on a control tick (1.28 mm on session
+    // 6's plan, 2.48 mm on session 4's, with T1 inside a tick; README, "Control ticks").
     let sens = &planned["sensitivity"];
     let band = sens["mu_minus"]["error_mm"]
         .as_f64()
@@ -359,6 +358,21 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("mu-true"), "{err}");
+    // a control tick shorter than the 1 ms simulation step, or not a whole number of steps
+    for rate in ["5000", "600"] {
+        let (code, _, err) = run(&[
+            "simulate",
+            "--plan",
+            plan.to_str().unwrap(),
+            "--control-rate",
+            rate,
+        ]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("control_rate") && err.contains("1000 Hz / k"),
+            "{err}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -192,6 +192,11 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
             "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 0.01\n",
             "simulation.timestep",
         ),
+        (
+            // 0.002 s / 0.0008 = 2.5 steps per control tick
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 0.0008\n",
+            "simulation.timestep",
+        ),
         ("[grasp\n", "scenario"),
     ];
     for (i, (text, key)) in cases.iter().enumerate() {

@@ -34,8 +34,9 @@ pub enum Command {
     /// §VII/§IX-A: plan the stick-slide-stick hand motion of the 3R arm that slides the grasp
     /// from --init to --goal (finger relative to plate, body frame: metres, metres, degrees).
     Plan(plan::PlanArgs),
-    /// §IX in MuJoCo: execute a plan CSV on the simulated WAM 1/4/6 arm and pinch gripper at
-    /// 500 Hz and compare the simulated final grasp with the planned one (mm, deg).
+    /// §IX in MuJoCo: execute a plan CSV on the simulated WAM 1/4/6 arm and pinch gripper
+    /// (500 Hz control by default) and compare the simulated final grasp with the planned one
+    /// (mm, deg).
     Simulate(simulate::SimulateArgs),
     /// Print (or write) the testbed's MJCF model, with a keyframe holding the plate at rest.
     Model(simulate::ModelArgs),

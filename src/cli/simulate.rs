@@ -29,7 +29,12 @@ pub struct SimulateArgs {
     /// Seed of the vision noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Write the simulated trajectory (500 Hz ticks) to this CSV (SI units, radians).
+    /// Control rate (Hz; 500 is the paper's). Plan at the same rate (`plan --rate`) so that
+    /// T1 falls on a tick.
+    #[arg(long = "control-rate", default_value_t = 500.0)]
+    pub control_rate: f64,
+    /// Write the simulated trajectory (one row per control tick) to this CSV (SI units,
+    /// radians).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Overwrite `--out` if it exists.
@@ -71,6 +76,7 @@ fn refuse_overwrite(path: &std::path::Path, force: bool) -> Result<(), CliError>
 pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
     crate::error::check::positive("mu-true", args.mu_true)?;
     crate::error::check::non_negative("vision-mm", args.vision_mm)?;
+    crate::error::check::positive("control-rate", args.control_rate)?;
     if let Some(out) = &args.out {
         refuse_overwrite(out, args.force)?;
     }
@@ -86,6 +92,7 @@ pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
     let opts = ExecutionOptions {
         vision_mm: args.vision_mm,
         seed: args.seed,
+        control_rate: args.control_rate,
         ..ExecutionOptions::default()
     };
     let rep = execute(&mut tb, &reference, &opts)?;

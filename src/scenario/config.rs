@@ -45,7 +45,7 @@ use crate::arm::ArmConfig;
 use crate::error::{Error, Result, check};
 use crate::pinch::PinchParams;
 use crate::planning::{Objective, PlanRequest, PlannerOptions};
-use crate::simulation::PadModel;
+use crate::simulation::{ExecutionOptions, PadModel};
 
 /// How μ is updated between iterations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -359,6 +359,16 @@ impl Scenario {
                 "simulation.timestep",
                 f.simulation.timestep,
                 "<= 0.001 s",
+            ));
+        }
+        // the control tick (500 Hz) is a whole number of steps
+        let tick = 1.0 / ExecutionOptions::default().control_rate;
+        let steps = tick / f.simulation.timestep;
+        if (steps - steps.round()).abs() > 1e-6 {
+            return Err(key_err(
+                "simulation.timestep",
+                f.simulation.timestep,
+                &format!("{tick} s / k for a whole k (the control tick in whole steps)"),
             ));
         }
         check::positive("simulation.kp", f.simulation.kp)?;

@@ -376,7 +376,19 @@ pub fn execute_from(
     check::non_negative("vision_mm", opts.vision_mm)?;
     let start = Instant::now();
     let dt = testbed.params().timestep;
-    let per_tick = ((1.0 / opts.control_rate) / dt).round().max(1.0) as usize;
+    // a tick is a whole number of simulation steps
+    let steps_per_tick = 1.0 / (opts.control_rate * dt);
+    if steps_per_tick < 1.0 - 1e-9 || (steps_per_tick - steps_per_tick.round()).abs() > 1e-6 {
+        return Err(Error::InvalidInput {
+            field: "control_rate".into(),
+            value: format!("{} Hz", opts.control_rate),
+            limit: format!(
+                "1/timestep divided by a whole number: {} Hz / k (timestep {dt} s)",
+                1.0 / dt
+            ),
+        });
+    }
+    let per_tick = steps_per_tick.round() as usize;
     let tick = per_tick as f64 * dt;
     let first = reference.at(0.0);
     testbed.place(&first.q, start_r_b);
