@@ -243,7 +243,7 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// The planned motion.
+    /// The planned motion, from t = 0 at its start (the samples' time is `lead_in` later).
     pub fn trajectory(&self) -> Trajectory<'_> {
         Trajectory::new(
             &self.profile,
