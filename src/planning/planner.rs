@@ -1048,7 +1048,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         let phase = traj.phase_at((t - lead_in).max(0.0));
         let mut pt = traj.point(phase, (t - lead_in).max(0.0));
         if t < lead_in {
-            // at rest at the start pose (stick 1 starts from rest, eq. 34)
+            // at rest at the start pose (the motion starts from rest, §VII-A condition 5)
             pt.qdd_o = Vector3::zeros();
             pt.hand.qdd = Vector3::zeros();
         }
