@@ -193,6 +193,11 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
             "simulation.timestep",
         ),
         (
+            // T1 on a 1 ms sample could fall between two 2 ms control ticks
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[planner]\nrate = 1000.0\n",
+            "planner.rate",
+        ),
+        (
             // 0.002 s / 0.0008 = 2.5 steps per control tick
             "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 0.0008\n",
             "simulation.timestep",

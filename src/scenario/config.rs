@@ -19,7 +19,7 @@
 //! [planner]
 //! objective = "time" # or "robust"
 //! margin = 0.1
-//! rate = 500.0
+//! rate = 500.0       # 500 Hz / k: every plan sample is a control tick (T1 falls on one)
 //! [simulation]
 //! pad_model = "soft-sphere"  # or "patch" (7 points per pad)
 //! timestep = 0.001
@@ -281,7 +281,8 @@ pub struct Scenario {
     pub objective: Objective,
     /// Friction margin.
     pub margin: f64,
-    /// Plan sampling rate (Hz).
+    /// Plan sampling rate (Hz): the 500 Hz control rate divided by a whole number, so that
+    /// T₁, which the planner puts on a sample, falls on a control tick.
     pub rate: f64,
     /// Simulation step (s).
     pub timestep: f64,
@@ -353,6 +354,20 @@ impl Scenario {
             return Err(key_err("planner.margin", f.planner.margin, "< 1"));
         }
         check::positive("planner.rate", f.planner.rate)?;
+        // the plan's T₁ falls on one of its samples (`align_slide_start`), and that sample
+        // must be a control tick
+        let control = ExecutionOptions::default().control_rate;
+        let per_sample = control / f.planner.rate;
+        if per_sample < 1.0 - 1e-9 || (per_sample - per_sample.round()).abs() > 1e-6 {
+            return Err(key_err(
+                "planner.rate",
+                f.planner.rate,
+                &format!(
+                    "{control} Hz / k for a whole k (every plan sample a control tick, so T1 \
+                     falls on one)"
+                ),
+            ));
+        }
         check::positive("simulation.timestep", f.simulation.timestep)?;
         if f.simulation.timestep > 0.001 {
             return Err(key_err(
