@@ -27,12 +27,12 @@ pub fn limit_surface_local(
     finger: Finger,
     gamma: f64,
 ) -> Result<EllipsoidLs> {
+    params.validate()?;
     EllipsoidLs::new(a_m(params, finger, gamma)?)
 }
 
-/// The matrix `A_m = D⁻¹ A_e D⁻ᵀ` (eq. 50), after validating the parameters and γ.
+/// The matrix `A_m = D⁻¹ A_e D⁻ᵀ` (eq. 50) for validated parameters, after checking γ.
 fn a_m(params: &PinchParams, finger: Finger, gamma: f64) -> Result<Matrix3<f64>> {
-    params.validate()?;
     params.check_gamma(gamma)?;
     let f_n = params.normal_force(finger);
     let s1 = params.mu * f_n;
@@ -50,6 +50,17 @@ pub fn limit_surface(
     finger: Finger,
     r_f: &Vector2<f64>,
 ) -> Result<EllipsoidLs> {
+    params.validate()?;
+    pad_limit_surface(params, finger, r_f)
+}
+
+/// [`limit_surface`] for validated parameters (a [`PinchGrasp`]'s, checked once when it was
+/// built: its limit surface is rebuilt at every step of a slip).
+fn pad_limit_surface(
+    params: &PinchParams,
+    finger: Finger,
+    r_f: &Vector2<f64>,
+) -> Result<EllipsoidLs> {
     let gamma = r_f.norm();
     let a_m = a_m(params, finger, gamma)?;
     let phi = r_f.y.atan2(r_f.x);
@@ -63,8 +74,7 @@ pub fn limit_surface(
 /// The pinch grasp as a [`GraspModel`]: both pads at the hand's contact centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PinchGrasp {
-    /// Object and gripper parameters.
-    pub params: PinchParams,
+    params: PinchParams,
 }
 
 impl PinchGrasp {
@@ -72,6 +82,11 @@ impl PinchGrasp {
     pub fn new(params: PinchParams) -> Result<Self> {
         params.validate()?;
         Ok(Self { params })
+    }
+
+    /// Object and gripper parameters (validated).
+    pub fn params(&self) -> &PinchParams {
+        &self.params
     }
 }
 
@@ -88,11 +103,11 @@ impl GraspModel for PinchGrasp {
         GraspLimitSurface::new(vec![
             Contact {
                 r_f: *r_f,
-                ls: limit_surface(&self.params, Finger::One, r_f)?,
+                ls: pad_limit_surface(&self.params, Finger::One, r_f)?,
             },
             Contact {
                 r_f: *r_f,
-                ls: limit_surface(&self.params, Finger::Two, r_f)?,
+                ls: pad_limit_surface(&self.params, Finger::Two, r_f)?,
             },
         ])
     }
