@@ -40,10 +40,13 @@ fn checked_plan(req: &PlanRequest) -> Plan {
     assert!(p.lead_in >= 0.0 && p.lead_in < 1.0 / 500.0);
     assert!((p.samples.last().unwrap().t - (p.lead_in + total)).abs() < 1e-12);
     let t1 = p.lead_in + p.vars.t1;
-    // (to 10⁻⁶ of a sample interval: a T₁ that close to the grid gets no lead-in)
+    // the first slide sample is at T₁ (to 10⁻⁶ of a sample interval: a T₁ that close to the
+    // grid gets no lead-in)
+    let first_slide = p.samples.iter().find(|s| s.phase == Phase::Slide).unwrap();
     assert!(
-        p.samples.iter().any(|s| (s.t - t1).abs() <= 1e-6 / 500.0),
-        "T1 is a sample"
+        (first_slide.t - t1).abs() <= 1e-6 / 500.0,
+        "T1 at {t1} is a sample: first slide sample at {}",
+        first_slide.t
     );
     for s in p.samples.iter().filter(|s| s.t < p.lead_in) {
         assert!(

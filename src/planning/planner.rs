@@ -1045,8 +1045,13 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let mut ratio = [0.0f64; 2];
     for k in 0..=n {
         let t = (k as f64 / o.rate).min(total);
-        let phase = traj.phase_at((t - lead_in).max(0.0));
-        let mut pt = traj.point(phase, (t - lead_in).max(0.0));
+        // the plan's time; the sample within 10⁻⁶ of an interval of T₁ is the slide's start
+        let mut t_plan = (t - lead_in).max(0.0);
+        if o.align_slide_start && (t_plan - vars.t1).abs() < 1e-6 / o.rate {
+            t_plan = vars.t1;
+        }
+        let phase = traj.phase_at(t_plan);
+        let mut pt = traj.point(phase, t_plan);
         if t < lead_in {
             // at rest at the start pose (the motion starts from rest, §VII-A condition 5)
             pt.qdd_o = Vector3::zeros();
