@@ -373,6 +373,15 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
             "{err}"
         );
     }
+    let (code, _, err) = run(&[
+        "simulate",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--timestep",
+        "0.002",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("timestep") && err.contains("0.001"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -29,10 +29,13 @@ pub struct SimulateArgs {
     /// Seed of the vision noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Control rate (Hz; 500 is the paper's). Plan at the same rate (`plan --rate`) so that
-    /// T1 falls on a tick.
+    /// Control rate (Hz; 500 is the paper's): 1/timestep divided by a whole number. Plan at
+    /// the same rate (`plan --rate`) so that T1 falls on a tick.
     #[arg(long = "control-rate", default_value_t = 500.0)]
     pub control_rate: f64,
+    /// MuJoCo time step (s; at most 0.001).
+    #[arg(long, default_value_t = 0.001)]
+    pub timestep: f64,
     /// Write the simulated trajectory (one row per control tick) to this CSV (SI units,
     /// radians).
     #[arg(long)]
@@ -86,6 +89,7 @@ pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
     let params = TestbedParams {
         mu_true: args.mu_true,
         pad_model: args.pad_model,
+        timestep: args.timestep,
         ..TestbedParams::default()
     };
     let mut tb = Testbed::new(&params)?;
