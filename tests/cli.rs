@@ -298,6 +298,21 @@ fn plan_bad_input_and_infeasible_goals() {
     );
     let (code, _, err) = run(&["plan", "--init", "0,0,nan", "--goal", "0,0,180"]);
     assert_eq!(code, 2, "{err}");
+    // a sampling rate whose samples would not fit in memory (or miss whole phases) is an
+    // error before any planning, not an allocation failure
+    for rate in ["1e9", "10"] {
+        let (code, _, err) = run(&[
+            "plan",
+            "--init",
+            "0,0,180",
+            "--goal",
+            "0.015,0,180",
+            "--rate",
+            rate,
+        ]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("rate") && err.contains("100000"), "{err}");
+    }
 }
 
 #[test]

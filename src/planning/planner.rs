@@ -765,7 +765,16 @@ fn validate(req: &PlanRequest) -> Result<()> {
             limit: "< 1".into(),
         });
     }
-    check::positive("rate", o.rate)?;
+    check::finite("rate", o.rate)?;
+    if !(100.0..=100_000.0).contains(&o.rate) {
+        // below, a 0.03 s phase gets fewer than four samples; above, the samples of a
+        // 9 s plan would take gigabytes
+        return Err(Error::InvalidInput {
+            field: "rate".into(),
+            value: format!("{} Hz", o.rate),
+            limit: "within [100, 100000] Hz".into(),
+        });
+    }
     check::positive("sensitivity_delta", o.sensitivity_delta)?;
     if o.segments == 0 {
         return Err(Error::InvalidInput {
