@@ -74,6 +74,12 @@ pub mod check {
         }
     }
 
+    /// Whether `ratio` is a whole number ≥ 1, to 10⁻⁶ (e.g. simulation steps per control
+    /// tick).
+    pub fn is_whole(ratio: f64) -> bool {
+        ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() <= 1e-6
+    }
+
     /// A finite number (not NaN, not ±∞).
     pub fn finite(field: &str, value: f64) -> Result<f64> {
         if value.is_finite() {

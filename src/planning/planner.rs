@@ -1033,19 +1033,17 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     };
     let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
     let vars = traj.vars;
-    // dense resampling at the output rate, after a rest of `lead_in` that puts T₁ on a sample
-    let lead_in = if o.align_slide_start {
-        // T₁ in sample intervals; one within 10⁻⁶ of the grid needs no rest
-        let k1 = vars.t1 * o.rate;
-        let k1 = if (k1 - k1.round()).abs() < 1e-6 {
-            k1.round()
+    // dense resampling at the output rate, after a rest of `lead_in` that puts T₁ on sample
+    // `k1` (one within 10⁻⁶ of an interval of the grid needs no rest)
+    let k1 = o.align_slide_start.then(|| {
+        let x = vars.t1 * o.rate;
+        if (x - x.round()).abs() < 1e-6 {
+            x.round()
         } else {
-            k1.ceil()
-        };
-        (k1 / o.rate - vars.t1).max(0.0)
-    } else {
-        0.0
-    };
+            x.ceil()
+        }
+    });
+    let lead_in = k1.map_or(0.0, |k1| (k1 / o.rate - vars.t1).max(0.0));
     let total = lead_in + traj.total();
     let n = (total * o.rate).ceil() as usize;
     let mut samples = Vec::with_capacity(n + 1);
@@ -1054,11 +1052,12 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let mut ratio = [0.0f64; 2];
     for k in 0..=n {
         let t = (k as f64 / o.rate).min(total);
-        // the plan's time; the sample within 10⁻⁶ of an interval of T₁ is the slide's start
-        let mut t_plan = (t - lead_in).max(0.0);
-        if o.align_slide_start && (t_plan - vars.t1).abs() < 1e-6 / o.rate {
-            t_plan = vars.t1;
-        }
+        // the plan's time; sample k1 is the slide's start
+        let t_plan = if k1 == Some(k as f64) {
+            vars.t1
+        } else {
+            (t - lead_in).max(0.0)
+        };
         let phase = traj.phase_at(t_plan);
         let mut pt = traj.point(phase, t_plan);
         if t < lead_in {

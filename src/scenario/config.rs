@@ -358,7 +358,7 @@ impl Scenario {
         // must be a control tick
         let control = ExecutionOptions::default().control_rate;
         let per_sample = control / f.planner.rate;
-        if per_sample < 1.0 - 1e-9 || (per_sample - per_sample.round()).abs() > 1e-6 {
+        if !check::is_whole(per_sample) {
             return Err(key_err(
                 "planner.rate",
                 f.planner.rate,
@@ -377,9 +377,8 @@ impl Scenario {
             ));
         }
         // the control tick (500 Hz) is a whole number of steps
-        let tick = 1.0 / ExecutionOptions::default().control_rate;
-        let steps = tick / f.simulation.timestep;
-        if (steps - steps.round()).abs() > 1e-6 {
+        let tick = 1.0 / control;
+        if !check::is_whole(tick / f.simulation.timestep) {
             return Err(key_err(
                 "simulation.timestep",
                 f.simulation.timestep,

@@ -378,7 +378,7 @@ pub fn execute_from(
     let dt = testbed.params().timestep;
     // a tick is a whole number of simulation steps
     let steps_per_tick = 1.0 / (opts.control_rate * dt);
-    if steps_per_tick < 1.0 - 1e-9 || (steps_per_tick - steps_per_tick.round()).abs() > 1e-6 {
+    if !check::is_whole(steps_per_tick) {
         return Err(Error::InvalidInput {
             field: "control_rate".into(),
             value: format!("{} Hz", opts.control_rate),
