@@ -1,5 +1,5 @@
 //! Forward and inverse kinematics, the Jacobian and joint rates of the planar 3R arm.
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::config::{ArmConfig, Elbow};
 use crate::dynamics::HandState;
@@ -148,6 +148,37 @@ impl Planar3R {
         Ok(q)
     }
 
+    /// `q̇ = J⁻¹ẋ` and `q̈ = J⁻¹(ẍ − J̇q̇)` in closed form, from the directions `u(aᵢ)` of the
+    /// links (absolute angles `a₁ = q₁ + base`, `a₂ = a₁ + q₂`, `a₃ = a₂ + q₃`) and `sin q₂`.
+    /// The hand's angular rate is `ȧ₃ = θ̇_f`; the wrist `w = x − l₃u(a₃)` then moves at
+    /// `ẇ = ẋ − l₃ȧ₃u⊥(a₃)`, `ẅ = ẍ − l₃(ä₃u⊥(a₃) − ȧ₃²u(a₃))` (`u⊥` is `u` turned by +90°),
+    /// and the 2R chain `ẇ = l₁ȧ₁u⊥(a₁) + l₂ȧ₂u⊥(a₂)` gives `ȧ₁ = ẇ·u(a₂) / (l₁ sin q₂)` and
+    /// `ȧ₂ = −ẇ·u(a₁) / (l₂ sin q₂)`; the same with `ẅ + l₁ȧ₁²u(a₁) + l₂ȧ₂²u(a₂)` gives the
+    /// accelerations. `None` where `sin q₂ = 0` (singular).
+    fn rates(
+        &self,
+        links: &[Vector2<f64>; 3],
+        sin_q2: f64,
+        hand: &HandState,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        if sin_q2 == 0.0 || !sin_q2.is_finite() {
+            return None;
+        }
+        let [l1, l2, l3] = self.cfg.links;
+        let [u1, u2, u3] = links;
+        let u3_perp = Vector2::new(-u3.y, u3.x);
+        let (w3, dw3) = (hand.qd.z, hand.qdd.z);
+        let wd = hand.qd.xy() - l3 * w3 * u3_perp;
+        let wdd = hand.qdd.xy() - l3 * (dw3 * u3_perp - w3 * w3 * u3);
+        let solve = |v: Vector2<f64>| (v.dot(u2) / (l1 * sin_q2), -v.dot(u1) / (l2 * sin_q2));
+        let (w1, w2) = solve(wd);
+        let (dw1, dw2) = solve(wdd + l1 * w1 * w1 * u1 + l2 * w2 * w2 * u2);
+        Some((
+            Vector3::new(w1, w2 - w1, w3 - w2),
+            Vector3::new(dw1, dw2 - dw1, dw3 - dw2),
+        ))
+    }
+
     /// Joint positions, velocities and accelerations for a hand state (IK near `q_ref` if
     /// given): `q = IK(x)`, `q̇ = J⁻¹ẋ`, `q̈ = J⁻¹(ẍ − J̇q̇)`.
     pub fn joint_state(
@@ -159,18 +190,19 @@ impl Planar3R {
             Some(r) => self.inverse_near(&hand.q, r)?,
             None => self.inverse(&hand.q)?,
         };
-        let lu = self.jacobian(&q).lu();
-        let qd = lu.solve(&hand.qd).ok_or_else(|| Error::InvalidInput {
-            field: "hand pose".into(),
-            value: format!("{:?}", hand.q),
-            limit: "non-singular Jacobian".into(),
-        })?;
-        let rhs = hand.qdd - self.jdot_qd(&q, &qd);
-        let qdd = lu.solve(&rhs).ok_or_else(|| Error::InvalidInput {
-            field: "hand pose".into(),
-            value: format!("{:?}", hand.q),
-            limit: "non-singular Jacobian".into(),
-        })?;
+        let bt = self.cfg.base[2];
+        let u = |a: f64| {
+            let (s, c) = a.sin_cos();
+            Vector2::new(c, s)
+        };
+        let links = [u(bt + q.x), u(bt + q.x + q.y), u(bt + q.x + q.y + q.z)];
+        let (qd, qdd) = self
+            .rates(&links, q.y.sin(), hand)
+            .ok_or_else(|| Error::InvalidInput {
+                field: "hand pose".into(),
+                value: format!("{:?}", hand.q),
+                limit: "non-singular Jacobian".into(),
+            })?;
         Ok(JointState { q, qd, qdd })
     }
 
@@ -182,8 +214,9 @@ impl Planar3R {
         let [bx, by, bt] = self.cfg.base;
         let x = hand.q;
         let a3 = x.z - self.cfg.tool_angle;
-        let wx = x.x - l3 * a3.cos() - bx;
-        let wy = x.y - l3 * a3.sin() - by;
+        let (s3, c3) = a3.sin_cos();
+        let wx = x.x - l3 * c3 - bx;
+        let wy = x.y - l3 * s3 - by;
         let c_max = (1.0 - (2.0 * self.cfg.singular_sin).powi(2)).sqrt();
         let c2 = ((wx * wx + wy * wy - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-c_max, c_max);
         let s2 = match self.cfg.elbow {
@@ -191,16 +224,21 @@ impl Planar3R {
             Elbow::Negative => -(1.0 - c2 * c2).sqrt(),
         };
         let q2 = s2.atan2(c2);
-        let mut q1 = wy.atan2(wx) - (l2 * s2).atan2(l1 + l2 * c2) - bt;
+        // link 1's direction u(a₁), a₁ = atan2(w) − atan2(l₂s₂, l₁ + l₂c₂), from the wrist
+        // vector and the elbow triangle without trigonometry; u(a₂) is u(a₁) turned by q₂
+        let (kx, ky) = (l1 + l2 * c2, l2 * s2);
+        let k2 = wx * wx + wy * wy;
+        let k = (k2 * (kx * kx + ky * ky)).sqrt();
+        let u1 = Vector2::new(wx * kx + wy * ky, wy * kx - wx * ky) / k;
+        let u2 = Vector2::new(u1.x * c2 - u1.y * s2, u1.y * c2 + u1.x * s2);
+        let mut q1 = wy.atan2(wx) - ky.atan2(kx) - bt;
         let mut q3 = a3 - bt - q1 - q2;
         q1 += ((q_ref.x - q1) / std::f64::consts::TAU).round() * std::f64::consts::TAU;
         q3 += ((q_ref.z - q3) / std::f64::consts::TAU).round() * std::f64::consts::TAU;
         let q = Vector3::new(q1, q2, q3);
-        let lu = self.jacobian(&q).lu();
-        let qd = lu.solve(&hand.qd).unwrap_or_else(Vector3::zeros);
-        let qdd = lu
-            .solve(&(hand.qdd - self.jdot_qd(&q, &qd)))
-            .unwrap_or_else(Vector3::zeros);
+        let (qd, qdd) = self
+            .rates(&[u1, u2, Vector2::new(c3, s3)], s2, hand)
+            .unwrap_or_else(|| (Vector3::zeros(), Vector3::zeros()));
         JointState { q, qd, qdd }
     }
 
@@ -211,6 +249,61 @@ impl Planar3R {
             q: self.forward(&js.q),
             qd: j * js.qd,
             qdd: j * js.qdd + self.jdot_qd(&js.q, &js.qd),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Within reach, the planner's relaxed joint state is the strict one; beyond it, finite.
+    use super::*;
+
+    #[test]
+    fn relaxed_joint_state_equals_the_strict_one_within_reach() {
+        for elbow in [Elbow::Positive, Elbow::Negative] {
+            let arm = Planar3R::new(ArmConfig {
+                elbow,
+                ..ArmConfig::default()
+            })
+            .unwrap();
+            let sign = if elbow == Elbow::Positive { 1.0 } else { -1.0 };
+            for k in 0..50 {
+                let f = k as f64 / 49.0;
+                let js = JointState {
+                    q: Vector3::new(-1.0 + 2.0 * f, sign * (0.2 + 0.6 * f), 1.4 - 2.8 * f),
+                    qd: Vector3::new(1.5 - 3.0 * f, 4.0 * f - 2.0, 15.0 - 30.0 * f),
+                    qdd: Vector3::new(10.0 * f - 5.0, 60.0 - 120.0 * f, 90.0 * f - 45.0),
+                };
+                let hand = arm.hand_state(&js);
+                let strict = arm.joint_state(&hand, Some(&js.q)).unwrap();
+                let relaxed = arm.joint_state_relaxed(&hand, &js.q);
+                assert!((relaxed.q - strict.q).norm() < 1e-12, "{k}: {}", relaxed.q);
+                assert!(
+                    (relaxed.qd - strict.qd).norm() < 1e-9,
+                    "{k}: {}",
+                    relaxed.qd
+                );
+                assert!(
+                    (relaxed.qdd - strict.qdd).norm() < 1e-7,
+                    "{k}: {}",
+                    relaxed.qdd
+                );
+                assert!((relaxed.qdd - js.qdd).norm() < 1e-7, "{k}: {}", relaxed.qdd);
+            }
+            // out of reach the elbow is clamped short of singular: finite rates
+            let far = HandState {
+                q: Vector3::new(1.5, 0.0, 0.0),
+                qd: Vector3::new(0.1, 0.2, 1.0),
+                qdd: Vector3::new(1.0, -1.0, 5.0),
+            };
+            let js = arm.joint_state_relaxed(&far, &Vector3::zeros());
+            assert!(
+                js.q.iter()
+                    .chain(&js.qd)
+                    .chain(&js.qdd)
+                    .all(|v| v.is_finite())
+            );
+            assert!(arm.joint_state(&far, None).is_err());
         }
     }
 }
