@@ -336,7 +336,7 @@ fn slip_onset_newton_matches_the_projection_socp() {
             (None, None) => {}
             (Some(a), Some(b)) => {
                 compared += 1;
-                // clarabel's default tolerances (1e-8 gap) leave ~1e-5 relative in Δ
+                // clarabel's default tolerances (1e-8 gap) leave up to 8e-5 relative in Δ here
                 assert!((a - b).norm() <= 1e-4 * b.norm(), "{a} vs {b}");
             }
             other => panic!("stick/slip disagree: {other:?}"),

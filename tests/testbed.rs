@@ -367,9 +367,19 @@ fn the_hand_meets_the_planned_velocity_across_the_acceleration_jumps() {
     })
     .unwrap();
     let rep = execute(&mut tb, &reference, &ExecutionOptions::default()).unwrap();
-    for knot in [p.lead_in + p.vars.t1, p.lead_in + p.vars.t1 + p.vars.t2] {
-        let before = p.samples.iter().rev().find(|s| s.t < knot).unwrap();
-        let after = p.samples.iter().find(|s| s.t > knot).unwrap();
+    let knots = [
+        (p.lead_in + p.vars.t1, Phase::Stick1, Phase::Slide),
+        (
+            p.lead_in + p.vars.t1 + p.vars.t2,
+            Phase::Slide,
+            Phase::Stick2,
+        ),
+    ];
+    for (knot, from, to) in knots {
+        // the last sample of the phase before the jump and the first of the one after (a
+        // sample at the knot, or within 1e-6 of an interval of it, opens the later phase)
+        let before = p.samples.iter().rev().find(|s| s.phase == from).unwrap();
+        let after = p.samples.iter().find(|s| s.phase == to).unwrap();
         let jump = (after.joints.qdd - before.joints.qdd).amax();
         let period = 1.0 / ExecutionOptions::default().control_rate;
         let error =

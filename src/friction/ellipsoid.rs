@@ -4,14 +4,13 @@ use nalgebra::{Matrix3, Vector3};
 use crate::error::{Error, Result};
 
 /// The ellipsoidal limit surface `fᵀ A f = 1` (eq. 6) of one patch contact, with A symmetric
-/// positive definite. Stores the Cholesky factor `A = L Lᵀ` so that `‖Lᵀ f‖² = fᵀ A f` and
+/// positive definite. Stores `A⁻¹` and the inverse of a factor `A = L Lᵀ` (Cholesky's from
+/// [`EllipsoidLs::new`], a model's closed form from `from_factor`), so that
 /// `‖L⁻¹ v‖² = vᵀ A⁻¹ v`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EllipsoidLs {
     a: Matrix3<f64>,
     a_inv: Matrix3<f64>,
-    /// `Lᵀ` (the issue's `Lᵢ`): `‖Lᵀ f‖ = √(fᵀAf)`.
-    l_t: Matrix3<f64>,
     /// `L⁻¹`: `‖L⁻¹ v‖ = √(vᵀA⁻¹v)`.
     l_inv: Matrix3<f64>,
 }
@@ -34,12 +33,21 @@ impl EllipsoidLs {
         let l = chol.l();
         let l_inv = l.try_inverse().ok_or_else(|| bad("positive definite"))?;
         let a_inv = l_inv.transpose() * l_inv;
-        Ok(Self {
-            a,
-            a_inv,
-            l_t: l.transpose(),
+        Ok(Self { a, a_inv, l_inv })
+    }
+
+    /// From a factor `L` with `A = L Lᵀ` and its inverse, both exact closed forms of a model
+    /// (no factorization: the pinch model's pads are rebuilt at every step of a slip).
+    pub(crate) fn from_factor(l: Matrix3<f64>, l_inv: Matrix3<f64>) -> Self {
+        debug_assert!(
+            (l * l_inv - Matrix3::identity()).abs().max() < 1e-9,
+            "L⁻¹ is L's inverse"
+        );
+        Self {
+            a: l * l.transpose(),
+            a_inv: l_inv.transpose() * l_inv,
             l_inv,
-        })
+        }
     }
 
     /// The axis-aligned ellipsoid with semi-axes `s₁, s₂` (N) and `s₃` (N·m), eq. 44.
@@ -64,19 +72,14 @@ impl EllipsoidLs {
         &self.a_inv
     }
 
-    /// `Lᵀ` with `A = L Lᵀ`.
-    pub fn l_t(&self) -> &Matrix3<f64> {
-        &self.l_t
-    }
-
-    /// `L⁻¹` with `A = L Lᵀ`.
+    /// `L⁻¹` for a factor `A = L Lᵀ`.
     pub fn l_inv(&self) -> &Matrix3<f64> {
         &self.l_inv
     }
 
     /// `√(fᵀ A f)`: 1 on the surface, < 1 inside (sticking).
     pub fn radius(&self, f: &Vector3<f64>) -> f64 {
-        (self.l_t * f).norm()
+        f.dot(&(self.a * f)).sqrt()
     }
 
     /// Support function `max_{f ∈ LS} yᵀ f = √(yᵀ A⁻¹ y)`.

@@ -87,15 +87,17 @@ pub(crate) fn solve_conic(
     Ok((sol.x.clone(), sol.z.clone()))
 }
 
-/// Rows `(t, Lᵢ fᵢ) ∈ SOC(4)` per contact from `row0`, where column 0 holds t (`with_t`) or the
-/// cone's first entry is the constant `b[row] = 1` (radius 1).
+/// Rows `(t, Lᵢᵀ fᵢ) ∈ SOC(4)` per contact from `row0` (`Aᵢ = Lᵢ Lᵢᵀ` by Cholesky: triangular,
+/// so six entries a block), where column 0 holds t (`with_t`) or the cone's first entry is the
+/// constant `b[row] = 1` (radius 1).
 fn contact_cones(
     gls: &GraspLimitSurface,
     a: &mut Triplets,
     b: &mut [f64],
     row0: usize,
     with_t: bool,
-) {
+    solver: &'static str,
+) -> Result<()> {
     for (i, c) in gls.contacts().iter().enumerate() {
         let row = row0 + 4 * i;
         if with_t {
@@ -103,9 +105,17 @@ fn contact_cones(
         } else {
             b[row] = 1.0;
         }
-        a.block(row + 1, 1 + 3 * i, c.ls.l_t(), -1.0);
+        let l = c.ls.a().cholesky().ok_or_else(|| Error::SolverFailed {
+            solver,
+            status: format!("contacts[{i}]: limit surface not positive definite"),
+        })?;
+        a.block(row + 1, 1 + 3 * i, &l.l().transpose(), -1.0);
     }
+    Ok(())
 }
+
+const UTILIZATION: &str = "clarabel (friction-utilization SOCP)";
+const PROJECTION: &str = "clarabel (slip-onset projection SOCP)";
 
 fn unpack_forces(gls: &GraspLimitSurface, x: &[f64]) -> Vec<Vector3<f64>> {
     (0..gls.contacts().len())
@@ -122,7 +132,7 @@ pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Res
     for (i, c) in gls.contacts().iter().enumerate() {
         a.block(0, 1 + 3 * i, &wrench_map(&c.r_f), 1.0);
     }
-    contact_cones(gls, &mut a, &mut b, 3, true);
+    contact_cones(gls, &mut a, &mut b, 3, true, UTILIZATION)?;
     let mut q = vec![0.0; nx];
     q[0] = 1.0;
     let mut cones = vec![SupportedConeT::ZeroConeT(3)];
@@ -133,7 +143,7 @@ pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Res
         &a.matrix(3 + 4 * n, nx),
         &b,
         &cones,
-        "clarabel (friction-utilization SOCP)",
+        UTILIZATION,
         Accuracy::Full,
     )?;
     Ok(Utilization {
@@ -154,7 +164,7 @@ pub(super) fn project_socp(
     let c_t = m_inv
         .cholesky()
         .ok_or_else(|| Error::SolverFailed {
-            solver: "clarabel (slip-onset projection SOCP)",
+            solver: PROJECTION,
             status: "mass matrix not positive definite".into(),
         })?
         .l()
@@ -168,7 +178,7 @@ pub(super) fn project_socp(
     for (i, c) in gls.contacts().iter().enumerate() {
         a.block(1, 1 + 3 * i, &(c_t * wrench_map(&c.r_f)), 1.0);
     }
-    contact_cones(gls, &mut a, &mut b, 4, false);
+    contact_cones(gls, &mut a, &mut b, 4, false, PROJECTION)?;
     let mut q = vec![0.0; nx];
     q[0] = 1.0;
     let cones: Vec<_> = std::iter::repeat_n(SupportedConeT::SecondOrderConeT(4), n + 1).collect();
@@ -179,7 +189,7 @@ pub(super) fn project_socp(
         &a.matrix(4 + 4 * n, nx),
         &b,
         &cones,
-        "clarabel (slip-onset projection SOCP)",
+        PROJECTION,
         Accuracy::Almost,
     )?;
     Ok(gls

@@ -28,19 +28,31 @@ pub fn limit_surface_local(
     gamma: f64,
 ) -> Result<EllipsoidLs> {
     params.validate()?;
-    EllipsoidLs::new(a_m(params, finger, gamma)?)
+    let (l, l_inv) = a_m_factor(params, finger, gamma)?;
+    Ok(EllipsoidLs::from_factor(l, l_inv))
 }
 
-/// The matrix `A_m = D⁻¹ A_e D⁻ᵀ` (eq. 50) for validated parameters, after checking γ.
-fn a_m(params: &PinchParams, finger: Finger, gamma: f64) -> Result<Matrix3<f64>> {
+/// A factor of `A_m = D⁻¹ A_e D⁻ᵀ` (eq. 50) and its inverse, for validated parameters after
+/// checking γ: `A_m = L Lᵀ` with `L = D⁻¹ A_e^{1/2}`, `A_e^{1/2} = diag(s₁⁻¹, s₁⁻¹, s₃⁻¹)`
+/// (eq. 44), so `L⁻¹ = A_e^{−1/2} D` with the shear `D` of eq. 45 (`m_z = m_{z,e} + κ f_{x,e}`).
+fn a_m_factor(
+    params: &PinchParams,
+    finger: Finger,
+    gamma: f64,
+) -> Result<(Matrix3<f64>, Matrix3<f64>)> {
     params.check_gamma(gamma)?;
     let f_n = params.normal_force(finger);
     let s1 = params.mu * f_n;
     let s3 = params.c * params.a * params.mu * f_n;
     let k = kappa(params, finger, gamma);
-    let a_e = Matrix3::from_diagonal(&Vector3::new(s1.powi(-2), s1.powi(-2), s3.powi(-2)));
     let d_inv = Matrix3::new(1.0, 0.0, -k, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-    Ok(d_inv * a_e * d_inv.transpose())
+    let d = Matrix3::new(1.0, 0.0, k, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+    let a_e_sqrt = Vector3::new(1.0 / s1, 1.0 / s1, 1.0 / s3);
+    let a_e_sqrt_inv = Vector3::new(s1, s1, s3);
+    Ok((
+        d_inv * Matrix3::from_diagonal(&a_e_sqrt),
+        Matrix3::from_diagonal(&a_e_sqrt_inv) * d,
+    ))
 }
 
 /// `A` (eq. 52): the pad limit surface in 𝓕⁺ for the pad centre at `r_f` from the CM
@@ -55,20 +67,25 @@ pub fn limit_surface(
 }
 
 /// [`limit_surface`] for validated parameters (a [`PinchGrasp`]'s, checked once when it was
-/// built: its limit surface is rebuilt at every step of a slip).
+/// built: its limit surface is rebuilt at every step of a slip). In closed form: with
+/// `A_m = L_m L_mᵀ` ([`a_m_factor`]) and `R = R^{𝓕′𝓕⁺}(φ)` of eq. 51 orthogonal,
+/// `A = Rᵀ A_m R = (Rᵀ L_m)(Rᵀ L_m)ᵀ` and `(Rᵀ L_m)⁻¹ = L_m⁻¹ R`; `φ = atan2(y_rf, x_rf)`
+/// enters only as `sin φ = y_rf/γ`, `cos φ = x_rf/γ`.
 fn pad_limit_surface(
     params: &PinchParams,
     finger: Finger,
     r_f: &Vector2<f64>,
 ) -> Result<EllipsoidLs> {
     let gamma = r_f.norm();
-    let a_m = a_m(params, finger, gamma)?;
-    let phi = r_f.y.atan2(r_f.x);
-    let (s, c) = phi.sin_cos();
-    // R^{𝓕′𝓕⁺} of eq. 51 is orthogonal, so R⁻¹ = Rᵀ and A = Rᵀ A_m R.
+    let (l_m, l_m_inv) = a_m_factor(params, finger, gamma)?;
+    // at γ = 0, φ = atan2(0, 0) = 0
+    let (s, c) = if gamma > 0.0 {
+        (r_f.y / gamma, r_f.x / gamma)
+    } else {
+        (0.0, 1.0)
+    };
     let r = Matrix3::new(s, -c, 0.0, c, s, 0.0, 0.0, 0.0, 1.0);
-    let a = r.transpose() * a_m * r;
-    EllipsoidLs::new(0.5 * (a + a.transpose()))
+    Ok(EllipsoidLs::from_factor(r.transpose() * l_m, l_m_inv * r))
 }
 
 /// The pinch grasp as a [`GraspModel`]: both pads at the hand's contact centre.
