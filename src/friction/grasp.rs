@@ -1,5 +1,7 @@
 //! The grasp limit surface of n contacts (eq. 12), its support function, the friction
 //! utilization of a wrench and the maximum-dissipation slip onset.
+use std::sync::OnceLock;
+
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::ellipsoid::EllipsoidLs;
@@ -45,6 +47,14 @@ pub struct Utilization {
 pub struct GraspLimitSurface {
     contacts: Vec<Contact>,
     g: Vec<Matrix3<f64>>,
+    /// Built on first use: a sliding step needs only `Γᵢ` and `Gᵢ`, and the slip dynamics
+    /// rebuild the surface at every integration stage.
+    support: OnceLock<SupportData>,
+}
+
+/// The support function's factors.
+#[derive(Debug, Clone)]
+struct SupportData {
     /// `Bᵢ = Lᵢ⁻¹ Gᵢᵀ S` with the moment scaling `S = diag(1, 1, 1/ℓ)`: `h(S ỹ) = Σ ‖Bᵢ ỹ‖`.
     b_scaled: Vec<Matrix3<f64>>,
     /// `Bᵢ = Lᵢ⁻¹ Gᵢᵀ` unscaled, for gradients in physical units.
@@ -74,21 +84,26 @@ impl GraspLimitSurface {
             crate::error::check::finite_all(&format!("contacts[{i}].r_f"), c.r_f.as_slice())?;
         }
         let g: Vec<_> = contacts.iter().map(|c| wrench_map(&c.r_f)).collect();
-        let b: Vec<_> = contacts
-            .iter()
-            .zip(&g)
-            .map(|(c, g)| c.ls.l_inv() * g.transpose())
-            .collect();
-        let first = contacts[0].ls.a_inv();
-        let ell = (first[(2, 2)] / (0.5 * (first[(0, 0)] + first[(1, 1)]))).sqrt();
-        let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / ell));
-        let b_scaled = b.iter().map(|b| b * s).collect();
         Ok(Self {
             contacts,
             g,
-            b_scaled,
-            b,
-            ell,
+            support: OnceLock::new(),
+        })
+    }
+
+    fn support_data(&self) -> &SupportData {
+        self.support.get_or_init(|| {
+            let b: Vec<_> = self
+                .contacts
+                .iter()
+                .zip(&self.g)
+                .map(|(c, g)| c.ls.l_inv() * g.transpose())
+                .collect();
+            let first = self.contacts[0].ls.a_inv();
+            let ell = (first[(2, 2)] / (0.5 * (first[(0, 0)] + first[(1, 1)]))).sqrt();
+            let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / ell));
+            let b_scaled = b.iter().map(|b| b * s).collect();
+            SupportData { b_scaled, b, ell }
         })
     }
 
@@ -99,7 +114,7 @@ impl GraspLimitSurface {
 
     /// Support function `h(y) = max_{f ∈ GLS} yᵀf = Σᵢ √(yᵀ Gᵢ Aᵢ⁻¹ Gᵢᵀ y)`.
     pub fn support(&self, y: &Vector3<f64>) -> f64 {
-        self.b.iter().map(|b| (b * y).norm()).sum()
+        self.support_data().b.iter().map(|b| (b * y).norm()).sum()
     }
 
     /// The friction wrench on the object (frame 𝓑⁺) while the hand slides with twist ν
@@ -142,7 +157,7 @@ impl GraspLimitSurface {
     }
 
     fn scale(&self) -> Matrix3<f64> {
-        Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / self.ell))
+        Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / self.support_data().ell))
     }
 
     /// `min h(y) s.t. wᵀy = 1`; then `s = 1/h(y*)` and `fᵢ = s Γᵢ(Gᵢᵀ y*)`.
@@ -151,13 +166,14 @@ impl GraspLimitSurface {
             solver: "dual Newton (friction utilization)",
             status,
         };
+        let SupportData { b_scaled, ell, .. } = self.support_data();
         // Scaled wrench w̃ = S w pairs with ỹ = S⁻¹ y: wᵀy = w̃ᵀỹ.
-        let w_s = Vector3::new(w.x, w.y, w.z / self.ell);
+        let w_s = Vector3::new(w.x, w.y, w.z / ell);
         let w_norm = w_s.norm();
         let u = w_s / w_norm;
         let (n1, n2) = orthonormal_complement(&u);
         let y_of = |z: &Vector2<f64>| u + n1 * z.x + n2 * z.y;
-        let h_of = |y: &Vector3<f64>| -> f64 { self.b_scaled.iter().map(|b| (b * y).norm()).sum() };
+        let h_of = |y: &Vector3<f64>| -> f64 { b_scaled.iter().map(|b| (b * y).norm()).sum() };
         let mut z = Vector2::zeros();
         let mut converged = false;
         for _ in 0..NEWTON_MAX_ITER {
@@ -165,7 +181,7 @@ impl GraspLimitSurface {
             let mut grad = Vector3::zeros();
             let mut hess = Matrix3::zeros();
             let mut h = 0.0;
-            for b in &self.b_scaled {
+            for b in b_scaled {
                 let bi = b * y;
                 let n = bi.norm();
                 h += n;
@@ -230,11 +246,8 @@ impl GraspLimitSurface {
             .sum();
         // Compare in the scaled units, where force and moment residuals weigh alike.
         let scale = w_norm;
-        let residual_scaled = Vector3::new(
-            rebuilt.x - w.x,
-            rebuilt.y - w.y,
-            (rebuilt.z - w.z) / self.ell,
-        );
+        let residual_scaled =
+            Vector3::new(rebuilt.x - w.x, rebuilt.y - w.y, (rebuilt.z - w.z) / ell);
         let certified = residual_scaled.norm() <= CERT_TOL * scale; // false for NaN too
         if !certified {
             return Err(fail(format!(
@@ -252,7 +265,8 @@ impl GraspLimitSurface {
 
     /// Hessian of the support function at ν ≠ 0: `Σ Bᵢᵀ (I − b̂b̂ᵀ) Bᵢ / ‖bᵢ‖`, `bᵢ = Bᵢν`.
     fn support_hessian(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
-        self.b
+        self.support_data()
+            .b
             .iter()
             .map(|b| {
                 let bi = b * nu;
