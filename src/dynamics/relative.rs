@@ -35,13 +35,29 @@ impl RelativeMotion {
     /// World-axes `r_f, ṙ_f, r̈_f` from body-frame `r_fᴮ, ṙ_fᴮ, r̈_fᴮ` for object angle θ with
     /// rate θ̇ and acceleration θ̈ (eq. 18-20).
     pub fn to_world(&self, theta: f64, theta_d: f64, theta_dd: f64) -> RelativeMotion {
-        let t = T(theta);
-        let td = t_prime(theta) * theta_d;
-        let tdd = t_second(theta) * (theta_d * theta_d) + t_prime(theta) * theta_dd;
+        // `T r`, `Ṫ r + T ṙ` and `T̈ r + 2Ṫ ṙ + T r̈` written out: T, dT/dθ and d²T/dθ² turn
+        // the planar part only (their third rows are `[0, 0, 1]`, 0, 0), and one sin/cos serves
+        // all three; entry for entry the products of the matrix form, in its order
+        let (s, c) = theta.sin_cos();
+        let (r, rd, rdd) = (&self.r, &self.rd, &self.rdd);
+        let turn =
+            |m: [f64; 4], v: &Vector3<f64>| [m[0] * v.x + m[1] * v.y, m[2] * v.x + m[3] * v.y];
+        let t = [c, -s, s, c];
+        let td = [-s * theta_d, -c * theta_d, c * theta_d, -s * theta_d];
+        let w2 = theta_d * theta_d;
+        let tdd = [
+            -c * w2 + -s * theta_dd,
+            s * w2 + -c * theta_dd,
+            -s * w2 + c * theta_dd,
+            -c * w2 + -s * theta_dd,
+        ];
+        let td2 = td.map(|x| 2.0 * x);
+        let (p, dp1, dp2) = (turn(t, r), turn(td, r), turn(t, rd));
+        let (a1, a2, a3) = (turn(tdd, r), turn(td2, rd), turn(t, rdd));
         RelativeMotion {
-            r: t * self.r,
-            rd: td * self.r + t * self.rd,
-            rdd: tdd * self.r + 2.0 * td * self.rd + t * self.rdd,
+            r: Vector3::new(p[0], p[1], r.z),
+            rd: Vector3::new(dp1[0] + dp2[0], dp1[1] + dp2[1], rd.z),
+            rdd: Vector3::new(a1[0] + a2[0] + a3[0], a1[1] + a2[1] + a3[1], rdd.z),
         }
     }
 
