@@ -161,6 +161,10 @@ fn bad_input_exits_2_with_a_one_line_message() {
             &["mu", "finite"],
         ),
         (
+            &["limit-surface", "--gamma", "0.01", "--mu", "1e300"],
+            &["mu", "within [0.001, 10]"],
+        ),
+        (
             &["limit-surface", "--gamma", "0.01", "--finger", "3"],
             &["finger", "3"],
         ),

@@ -180,6 +180,24 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
         }
         other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
     }
+    // μ = 1.5: sized from its friction, every start asks the arm for joint accelerations far
+    // beyond Table I, and the verdict still names a constraint (it used to be "planner
+    // failed: no initial guess could be evaluated" once every search broke down)
+    match plan(&request(ROTATION.0, ROTATION.1, 1.5)) {
+        Err(Error::Infeasible { binding, violation }) => {
+            assert!(
+                violation > 1.0 && binding.contains("WAM joint"),
+                "{binding}"
+            )
+        }
+        other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
+    }
+    // beyond the friction coefficients the model accepts
+    let e = plan(&request(ROTATION.0, ROTATION.1, 100.0)).unwrap_err();
+    assert!(
+        e.to_string().contains("mu") && e.to_string().contains("10]"),
+        "{e}"
+    );
     // no regrasp to make
     assert!(plan(&request([0.01, 0.0, 180.0], [0.01, 0.0, 180.0], 0.16)).is_err());
 }

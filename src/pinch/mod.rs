@@ -19,4 +19,4 @@ mod params;
 
 pub use approx::{PinchGrasp, kappa, limit_surface, limit_surface_local};
 pub use numeric::{Cor, cor_sweep, numeric_limit_surface};
-pub use params::{Finger, PinchParams};
+pub use params::{Finger, MU_RANGE, PinchParams};

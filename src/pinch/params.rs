@@ -57,6 +57,11 @@ impl Default for PinchParams {
     }
 }
 
+/// The friction coefficients the model accepts: wider than any pad material's. Far beyond it
+/// the limit-surface matrices (entries ∝ (μ f_N)⁻², eq. 44) leave f64's range (μ = 10³⁰⁰
+/// used to end in a bare "not positive definite" from the SOCP).
+pub const MU_RANGE: (f64, f64) = (1e-3, 10.0);
+
 impl PinchParams {
     /// Checks every field; errors name the field and its limit.
     pub fn validate(&self) -> Result<&Self> {
@@ -76,6 +81,17 @@ impl PinchParams {
         check::finite("s", self.s)?;
         check::positive("a", self.a)?;
         check::positive("mu", self.mu)?;
+        if !(MU_RANGE.0..=MU_RANGE.1).contains(&self.mu) {
+            return Err(Error::InvalidInput {
+                field: "mu".into(),
+                value: format!("{}", self.mu),
+                limit: format!(
+                    "within [{}, {}] (the friction coefficients the model accepts; Table \
+                     II's is 0.16)",
+                    MU_RANGE.0, MU_RANGE.1
+                ),
+            });
+        }
         check::positive("c", self.c)?;
         if self.s >= 0.0 {
             return Err(Error::InvalidInput {

@@ -1025,9 +1025,23 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         return Err(match (rejected, best) {
             (Some((_, e)), _) => e,
             (None, Some(b)) => problem.infeasible(&b.x)?,
-            (None, None) => Error::SolverFailed {
-                solver: "planner",
-                status: "no initial guess could be evaluated".into(),
+            // every search broke down (its subproblems failed: at μ = 1.5 the violations are
+            // large enough that clarabel reports the elastic QP infeasible): the verdict is
+            // the least violating start's, said to be one
+            (None, None) => match scored.first() {
+                Some((_, g)) => match problem.infeasible(&g.to_vec())? {
+                    Error::Infeasible { binding, violation } => Error::Infeasible {
+                        binding: format!(
+                            "{binding}, at the least violating start (every search broke down)"
+                        ),
+                        violation,
+                    },
+                    e => e,
+                },
+                None => Error::SolverFailed {
+                    solver: "planner",
+                    status: "no initial guess could be evaluated".into(),
+                },
             },
         });
     };
