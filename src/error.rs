@@ -109,6 +109,16 @@ pub mod check {
         }
     }
 
+    /// A finite number within `[lo, hi]`.
+    pub fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+        finite(field, value)?;
+        if (lo..=hi).contains(&value) {
+            Ok(value)
+        } else {
+            Err(invalid(field, value, &format!("within [{lo}, {hi}]")))
+        }
+    }
+
     /// A finite number that is not zero.
     pub fn nonzero(field: &str, value: f64) -> Result<f64> {
         finite(field, value)?;

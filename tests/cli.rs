@@ -401,6 +401,18 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("timestep") && err.contains("0.001"), "{err}");
+    let (code, _, err) = run(&[
+        "simulate",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--timestep",
+        "1e-7",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("timestep") && err.contains("[0.00001, 0.001]"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

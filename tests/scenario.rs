@@ -198,6 +198,16 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
             "planner.rate",
         ),
         (
+            // divides the tick, but 10⁹ steps a second of motion (it ran for minutes)
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 1e-9\n",
+            "simulation.timestep",
+        ),
+        (
+            // simulated step by step: 10⁹ s aborted on allocating its samples
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\nsettle = 1e9\n",
+            "simulation.settle",
+        ),
+        (
             // 0.002 s / 0.0008 = 2.5 steps per control tick
             "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 0.0008\n",
             "simulation.timestep",

@@ -369,11 +369,11 @@ impl Scenario {
             ));
         }
         check::positive("simulation.timestep", f.simulation.timestep)?;
-        if f.simulation.timestep > 0.001 {
+        if let Some(limit) = crate::simulation::timestep_limit(f.simulation.timestep) {
             return Err(key_err(
                 "simulation.timestep",
                 f.simulation.timestep,
-                "<= 0.001 s",
+                &limit,
             ));
         }
         // the control tick (500 Hz) is a whole number of steps
@@ -387,8 +387,9 @@ impl Scenario {
         }
         check::positive("simulation.kp", f.simulation.kp)?;
         check::non_negative("simulation.kd", f.simulation.kd)?;
-        check::non_negative("simulation.settle", f.simulation.settle)?;
-        check::non_negative("simulation.hold", f.simulation.hold)?;
+        let rest = crate::simulation::MAX_REST;
+        check::within("simulation.settle", f.simulation.settle, 0.0, rest)?;
+        check::within("simulation.hold", f.simulation.hold, 0.0, rest)?;
         if f.batch.trials == 0 {
             return Err(key_err("batch.trials", 0.0, ">= 1"));
         }

@@ -10,6 +10,9 @@ mod reference;
 mod testbed;
 
 pub use identify::{LsProbe, identify_limit_surface};
-pub use model::{KEYFRAME_Q, PadModel, TestbedParams};
+pub(crate) use model::timestep_limit;
+pub use model::{KEYFRAME_Q, PadModel, TIMESTEP_RANGE, TestbedParams};
 pub use reference::{JointReference, RefPoint};
-pub use testbed::{ExecutionOptions, ExecutionReport, SimSample, Testbed, execute, execute_from};
+pub use testbed::{
+    ExecutionOptions, ExecutionReport, MAX_REST, SimSample, Testbed, execute, execute_from,
+};

@@ -32,6 +32,17 @@ pub enum PadModel {
     Patch,
 }
 
+/// MuJoCo steps the testbed accepts (s): at most 1 ms (the README's accuracy figures), at
+/// least 10 µs (a second of motion is then 10⁵ steps; a scenario at 10⁻⁹ s ran past a
+/// two-minute timeout).
+pub const TIMESTEP_RANGE: (f64, f64) = (1e-5, 1e-3);
+
+/// The limit `timestep` breaks, if it lies outside [`TIMESTEP_RANGE`].
+pub(crate) fn timestep_limit(timestep: f64) -> Option<String> {
+    let (lo, hi) = TIMESTEP_RANGE;
+    (!(lo..=hi).contains(&timestep)).then(|| format!("within [{lo}, {hi}] s"))
+}
+
 /// The arm pose (rad) of the keyframe in `models/wam146_pinch.xml`.
 pub const KEYFRAME_Q: [f64; 3] = [-0.5, 1.5, 0.5];
 
@@ -95,11 +106,11 @@ impl TestbedParams {
         self.arm.validate()?;
         check::positive("mu_true", self.mu_true)?;
         check::positive("timestep", self.timestep)?;
-        if self.timestep > 0.001 {
+        if let Some(limit) = timestep_limit(self.timestep) {
             return Err(crate::Error::InvalidInput {
                 field: "timestep".into(),
                 value: format!("{}", self.timestep),
-                limit: "<= 0.001 s".into(),
+                limit,
             });
         }
         check::greater_than(

@@ -228,6 +228,10 @@ impl Testbed {
     }
 }
 
+/// The longest rest before or after the motion (s): each is simulated and recorded step by
+/// step (a settle of 10⁹ s used to abort on allocating its samples).
+pub const MAX_REST: f64 = 10.0;
+
 /// How to execute.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -368,8 +372,8 @@ pub fn execute_from(
     start_r_b: &Vector3<f64>,
 ) -> Result<ExecutionReport> {
     check::finite_all("start grasp", start_r_b.as_slice())?;
-    check::non_negative("settle", opts.settle)?;
-    check::non_negative("hold", opts.hold)?;
+    check::within("settle", opts.settle, 0.0, MAX_REST)?;
+    check::within("hold", opts.hold, 0.0, MAX_REST)?;
     check::positive("control_rate", opts.control_rate)?;
     check::positive("kp", opts.kp)?;
     check::non_negative("kd", opts.kd)?;
