@@ -413,6 +413,15 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
         err.contains("timestep") && err.contains("[0.00001, 0.001]"),
         "{err}"
     );
+    // a tick of 1000 s is a whole number of 1 ms steps, and was run; a μ of 10⁹ likewise
+    for (flag, value, range) in [
+        ("--control-rate", "1e-3", "[100, 100000]"),
+        ("--mu-true", "1e9", "[0.001, 10]"),
+    ] {
+        let (code, _, err) = run(&["simulate", "--plan", plan.to_str().unwrap(), flag, value]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(&flag[2..]) && err.contains(range), "{err}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

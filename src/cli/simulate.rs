@@ -77,9 +77,11 @@ fn refuse_overwrite(path: &std::path::Path, force: bool) -> Result<(), CliError>
 }
 
 pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
-    crate::error::check::positive("mu-true", args.mu_true)?;
+    let (lo, hi) = crate::pinch::MU_RANGE;
+    crate::error::check::within("mu-true", args.mu_true, lo, hi)?;
     crate::error::check::non_negative("vision-mm", args.vision_mm)?;
-    crate::error::check::positive("control-rate", args.control_rate)?;
+    let (lo, hi) = crate::planning::RATE_RANGE;
+    crate::error::check::within("control-rate", args.control_rate, lo, hi)?;
     if let Some(out) = &args.out {
         refuse_overwrite(out, args.force)?;
     }

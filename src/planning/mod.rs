@@ -36,7 +36,7 @@ mod trajectory;
 pub use cubic::Cubic;
 pub use planner::{
     CoarseSearch, ForwardCheck, Objective, Plan, PlanRequest, PlanSample, PlannerOptions,
-    Sensitivity, max_feasible_mu, plan,
+    RATE_RANGE, Sensitivity, max_feasible_mu, plan,
 };
 pub use slide::{SlideNodes, SlideProfile};
 pub use trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};

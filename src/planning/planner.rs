@@ -751,6 +751,11 @@ impl Nlp for Problem<'_> {
     }
 }
 
+/// Sampling and control rates accepted (Hz): below, a 0.03 s phase gets fewer than four
+/// samples (and at 10⁻³ Hz a controller held its first sample for 1000 s); above, the samples
+/// of a 9 s plan would take gigabytes.
+pub const RATE_RANGE: (f64, f64) = (100.0, 100_000.0);
+
 fn validate(req: &PlanRequest) -> Result<()> {
     check::finite_all("init", req.r_init.as_slice())?;
     check::finite_all("goal", req.r_goal.as_slice())?;
@@ -766,13 +771,11 @@ fn validate(req: &PlanRequest) -> Result<()> {
         });
     }
     check::finite("rate", o.rate)?;
-    if !(100.0..=100_000.0).contains(&o.rate) {
-        // below, a 0.03 s phase gets fewer than four samples; above, the samples of a
-        // 9 s plan would take gigabytes
+    if !(RATE_RANGE.0..=RATE_RANGE.1).contains(&o.rate) {
         return Err(Error::InvalidInput {
             field: "rate".into(),
             value: format!("{} Hz", o.rate),
-            limit: "within [100, 100000] Hz".into(),
+            limit: format!("within [{}, {}] Hz", RATE_RANGE.0, RATE_RANGE.1),
         });
     }
     check::positive("sensitivity_delta", o.sensitivity_delta)?;

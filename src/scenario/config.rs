@@ -342,7 +342,8 @@ impl Scenario {
             check::finite(if i < 3 { "grasp.initial" } else { "grasp.goal" }, *v)?;
         }
         check::positive("friction.mu_plan", f.friction.mu_plan)?;
-        check::positive("friction.mu_true", f.friction.mu_true)?;
+        let (lo, hi) = crate::pinch::MU_RANGE;
+        check::within("friction.mu_true", f.friction.mu_true, lo, hi)?;
         if f.loop_.max_iterations == 0 {
             return Err(key_err("loop.max_iterations", 0.0, ">= 1"));
         }

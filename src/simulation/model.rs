@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::arm::ArmConfig;
 use crate::error::{Result, check};
+use crate::pinch::MU_RANGE;
 use crate::pinch::PinchParams;
 
 /// How each pad touches the plate.
@@ -104,7 +105,7 @@ impl TestbedParams {
     pub fn validate(&self) -> Result<&Self> {
         self.pinch.validate()?;
         self.arm.validate()?;
-        check::positive("mu_true", self.mu_true)?;
+        check::within("mu_true", self.mu_true, MU_RANGE.0, MU_RANGE.1)?;
         check::positive("timestep", self.timestep)?;
         if let Some(limit) = timestep_limit(self.timestep) {
             return Err(crate::Error::InvalidInput {

@@ -374,7 +374,8 @@ pub fn execute_from(
     check::finite_all("start grasp", start_r_b.as_slice())?;
     check::within("settle", opts.settle, 0.0, MAX_REST)?;
     check::within("hold", opts.hold, 0.0, MAX_REST)?;
-    check::positive("control_rate", opts.control_rate)?;
+    let (lo, hi) = crate::planning::RATE_RANGE;
+    check::within("control_rate", opts.control_rate, lo, hi)?;
     check::positive("kp", opts.kp)?;
     check::non_negative("kd", opts.kd)?;
     check::non_negative("vision_mm", opts.vision_mm)?;
