@@ -392,29 +392,11 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
             "{err}"
         );
     }
-    let (code, _, err) = run(&[
-        "simulate",
-        "--plan",
-        plan.to_str().unwrap(),
-        "--timestep",
-        "0.002",
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("timestep") && err.contains("0.001"), "{err}");
-    let (code, _, err) = run(&[
-        "simulate",
-        "--plan",
-        plan.to_str().unwrap(),
-        "--timestep",
-        "1e-7",
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("timestep") && err.contains("[0.00001, 0.001]"),
-        "{err}"
-    );
-    // a tick of 1000 s is a whole number of 1 ms steps, and was run; a μ of 10⁹ likewise
+    // out of range: MuJoCo's step (1e-7 s divides the tick, but 10⁷ steps a second of
+    // motion), a tick of 1000 s (a whole number of 1 ms steps, and it was run), a μ of 10⁹
     for (flag, value, range) in [
+        ("--timestep", "0.002", "[0.00001, 0.001]"),
+        ("--timestep", "1e-7", "[0.00001, 0.001]"),
         ("--control-rate", "1e-3", "[100, 100000]"),
         ("--mu-true", "1e9", "[0.001, 10]"),
     ] {
