@@ -13,5 +13,12 @@ fn main() {
         );
     }
     println!("cargo::rustc-link-arg=-Wl,-rpath,{}", lib.display());
+    // and relative to the executable, for binaries in target/<profile>/ and tests, benches
+    // and examples one level deeper: a checkout moved with its target/ keeps finding the
+    // library (cargo does not rerun this script for a new CARGO_MANIFEST_DIR, so the
+    // absolute path above can be a stale directory's)
+    for up in ["../..", "../../.."] {
+        println!("cargo::rustc-link-arg=-Wl,-rpath,$ORIGIN/{up}/third_party/mujoco/lib");
+    }
     println!("cargo::rerun-if-changed=build.rs");
 }
