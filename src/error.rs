@@ -67,9 +67,16 @@ pub mod check {
     use super::{Error, Result};
 
     fn invalid(field: &str, value: f64, limit: &str) -> Error {
+        // far from 1 in exponent form: 1e300 printed in full is 301 digits
+        let a = value.abs();
+        let value = if a != 0.0 && a.is_finite() && !(1e-5..1e7).contains(&a) {
+            format!("{value:e}")
+        } else {
+            format!("{value}")
+        };
         Error::InvalidInput {
             field: field.to_string(),
-            value: format!("{value}"),
+            value,
             limit: limit.to_string(),
         }
     }

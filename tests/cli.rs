@@ -122,6 +122,13 @@ fn bad_input_exits_2_with_a_one_line_message() {
             &["a-o", "> a"],
         ),
         (
+            // it used to execute to an achieved displacement of 0, exit 0
+            &[
+                "one-dof", "--a-f", "1e300", "--a-o", "1", "--a", "0.4", "--d-goal", "0.1",
+            ],
+            &["a-f", "1e300", "within [0.000001, 1000000]"],
+        ),
+        (
             &[
                 "one-dof",
                 "--a-f",

@@ -18,4 +18,4 @@ mod plan;
 pub mod theorem1;
 
 pub use execute::{Execution, Iteration, execute, iterate};
-pub use plan::{OneDofPlan, OneDofProblem, forward, inverse, plan};
+pub use plan::{ACCEL_RANGE, OneDofPlan, OneDofProblem, forward, inverse, plan};

@@ -1,6 +1,11 @@
 //! §III-A/B dynamics and the analytic plan of §III-C, eq. 1-5.
 use crate::error::{Result, check};
 
+/// The accelerations accepted (m/s², unit mass; §III's are ~1): the plan's phase times stay
+/// exact over this range (a_f / a up to 10¹²), where a_f = 10³⁰⁰ or a = 10⁻³⁰⁰ used to
+/// execute to an achieved displacement of 0 without a word.
+pub const ACCEL_RANGE: (f64, f64) = (1e-6, 1e6);
+
 /// The 1-DOF regrasp problem (unit mass, accelerations in m/s², distances in m).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct OneDofProblem {
@@ -15,11 +20,14 @@ pub struct OneDofProblem {
 }
 
 impl OneDofProblem {
-    /// Checks `a_f > a_o > a > 0` and `d_goal ≠ 0`, all finite.
+    /// Checks `a_f > a_o > a > 0`, each within [`ACCEL_RANGE`], and `d_goal ≠ 0`, all finite.
     pub fn validate(&self) -> Result<&Self> {
-        check::positive("a", self.a)?;
+        let (lo, hi) = ACCEL_RANGE;
+        check::within("a", self.a, lo, hi)?;
         check::greater_than("a-o", self.a_o, "a", self.a)?;
+        check::within("a-o", self.a_o, lo, hi)?;
         check::greater_than("a-f", self.a_f, "a-o", self.a_o)?;
+        check::within("a-f", self.a_f, lo, hi)?;
         check::nonzero("d-goal", self.d_goal)?;
         Ok(self)
     }
