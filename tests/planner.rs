@@ -198,6 +198,13 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
         e.to_string().contains("mu") && e.to_string().contains("10]"),
         "{e}"
     );
+    // 180° to −180° is a full turn of the relative path, not the same grasp (it used to be
+    // planned, to a violation of 10⁹)
+    let e = plan(&request([0.0, 0.0, 180.0], [0.0, 0.0, -170.0], 0.16)).unwrap_err();
+    assert!(
+        e.to_string().contains("goal") && e.to_string().contains("190.0 deg"),
+        "{e}"
+    );
     // no regrasp to make
     assert!(plan(&request([0.01, 0.0, 180.0], [0.01, 0.0, 180.0], 0.16)).is_err());
 }

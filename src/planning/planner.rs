@@ -759,6 +759,31 @@ pub const RATE_RANGE: (f64, f64) = (100.0, 100_000.0);
 fn validate(req: &PlanRequest) -> Result<()> {
     check::finite_all("init", req.r_init.as_slice())?;
     check::finite_all("goal", req.r_goal.as_slice())?;
+    for (field, r) in [("init", &req.r_init), ("goal", &req.r_goal)] {
+        check::within(
+            &format!("{field} angle (deg)"),
+            r.z.to_degrees(),
+            -360.0,
+            360.0,
+        )?;
+    }
+    // the relative path turns by the difference as given: 180° to −180° is a full turn,
+    // not the same grasp
+    let turn = (req.r_goal.z - req.r_init.z).to_degrees();
+    if turn.abs() > 180.0 {
+        return Err(Error::InvalidInput {
+            field: "goal".into(),
+            value: format!(
+                "{:.1} deg, a turn of {turn:+.1} deg",
+                req.r_goal.z.to_degrees()
+            ),
+            limit: format!(
+                "a turn of at most 180 deg from init (the same grasp the short way round is \
+                 {:.1} deg)",
+                (req.r_goal.z - turn.signum() * std::f64::consts::TAU).to_degrees()
+            ),
+        });
+    }
     req.params.validate()?;
     req.arm.validate()?;
     let o = &req.options;
