@@ -218,7 +218,8 @@ impl Planar3R {
         let wx = x.x - l3 * c3 - bx;
         let wy = x.y - l3 * s3 - by;
         let c_max = (1.0 - (2.0 * self.cfg.singular_sin).powi(2)).sqrt();
-        let c2 = ((wx * wx + wy * wy - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-c_max, c_max);
+        let d2 = wx * wx + wy * wy;
+        let c2 = ((d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-c_max, c_max);
         let s2 = match self.cfg.elbow {
             Elbow::Positive => (1.0 - c2 * c2).sqrt(),
             Elbow::Negative => -(1.0 - c2 * c2).sqrt(),
@@ -227,8 +228,7 @@ impl Planar3R {
         // link 1's direction u(a₁), a₁ = atan2(w) − atan2(l₂s₂, l₁ + l₂c₂), from the wrist
         // vector and the elbow triangle without trigonometry; u(a₂) is u(a₁) turned by q₂
         let (kx, ky) = (l1 + l2 * c2, l2 * s2);
-        let k2 = wx * wx + wy * wy;
-        let k = (k2 * (kx * kx + ky * ky)).sqrt();
+        let k = (d2 * (kx * kx + ky * ky)).sqrt();
         let u1 = Vector2::new(wx * kx + wy * ky, wy * kx - wx * ky) / k;
         let u2 = Vector2::new(u1.x * c2 - u1.y * s2, u1.y * c2 + u1.x * s2);
         let mut q1 = wy.atan2(wx) - ky.atan2(kx) - bt;

@@ -81,17 +81,7 @@ impl PinchParams {
         check::finite("s", self.s)?;
         check::positive("a", self.a)?;
         check::positive("mu", self.mu)?;
-        if !(MU_RANGE.0..=MU_RANGE.1).contains(&self.mu) {
-            return Err(Error::InvalidInput {
-                field: "mu".into(),
-                value: format!("{}", self.mu),
-                limit: format!(
-                    "within [{}, {}] (the friction coefficients the model accepts; Table \
-                     II's is 0.16)",
-                    MU_RANGE.0, MU_RANGE.1
-                ),
-            });
-        }
+        check::within("mu", self.mu, MU_RANGE.0, MU_RANGE.1)?;
         check::positive("c", self.c)?;
         if self.s >= 0.0 {
             return Err(Error::InvalidInput {

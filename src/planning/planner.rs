@@ -795,14 +795,7 @@ fn validate(req: &PlanRequest) -> Result<()> {
             limit: "< 1".into(),
         });
     }
-    check::finite("rate", o.rate)?;
-    if !(RATE_RANGE.0..=RATE_RANGE.1).contains(&o.rate) {
-        return Err(Error::InvalidInput {
-            field: "rate".into(),
-            value: format!("{} Hz", o.rate),
-            limit: format!("within [{}, {}] Hz", RATE_RANGE.0, RATE_RANGE.1),
-        });
-    }
+    check::within("rate", o.rate, RATE_RANGE.0, RATE_RANGE.1)?;
     check::positive("sensitivity_delta", o.sensitivity_delta)?;
     if o.segments == 0 {
         return Err(Error::InvalidInput {

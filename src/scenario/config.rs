@@ -370,13 +370,8 @@ impl Scenario {
             ));
         }
         check::positive("simulation.timestep", f.simulation.timestep)?;
-        if let Some(limit) = crate::simulation::timestep_limit(f.simulation.timestep) {
-            return Err(key_err(
-                "simulation.timestep",
-                f.simulation.timestep,
-                &limit,
-            ));
-        }
+        let (lo, hi) = crate::simulation::TIMESTEP_RANGE;
+        check::within("simulation.timestep", f.simulation.timestep, lo, hi)?;
         // the control tick (500 Hz) is a whole number of steps
         let tick = 1.0 / control;
         if !check::is_whole(tick / f.simulation.timestep) {

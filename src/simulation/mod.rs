@@ -10,7 +10,6 @@ mod reference;
 mod testbed;
 
 pub use identify::{LsProbe, identify_limit_surface};
-pub(crate) use model::timestep_limit;
 pub use model::{KEYFRAME_Q, PadModel, TIMESTEP_RANGE, TestbedParams};
 pub use reference::{JointReference, RefPoint};
 pub use testbed::{

@@ -38,12 +38,6 @@ pub enum PadModel {
 /// two-minute timeout).
 pub const TIMESTEP_RANGE: (f64, f64) = (1e-5, 1e-3);
 
-/// The limit `timestep` breaks, if it lies outside [`TIMESTEP_RANGE`].
-pub(crate) fn timestep_limit(timestep: f64) -> Option<String> {
-    let (lo, hi) = TIMESTEP_RANGE;
-    (!(lo..=hi).contains(&timestep)).then(|| format!("within [{lo}, {hi}] s"))
-}
-
 /// The arm pose (rad) of the keyframe in `models/wam146_pinch.xml`.
 pub const KEYFRAME_Q: [f64; 3] = [-0.5, 1.5, 0.5];
 
@@ -107,13 +101,12 @@ impl TestbedParams {
         self.arm.validate()?;
         check::within("mu_true", self.mu_true, MU_RANGE.0, MU_RANGE.1)?;
         check::positive("timestep", self.timestep)?;
-        if let Some(limit) = timestep_limit(self.timestep) {
-            return Err(crate::Error::InvalidInput {
-                field: "timestep".into(),
-                value: format!("{}", self.timestep),
-                limit,
-            });
-        }
+        check::within(
+            "timestep",
+            self.timestep,
+            TIMESTEP_RANGE.0,
+            TIMESTEP_RANGE.1,
+        )?;
         check::greater_than(
             "solref_time",
             self.solref_time,
