@@ -177,6 +177,11 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
             "friction.mu_true",
         ),
         (
+            // refused only at plan time before, naming the planner's "mu"
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[friction]\nmu_plan = 50\n",
+            "friction.mu_plan",
+        ),
+        (
             "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.05, 0, 180]\n",
             "grasp.goal",
         ),

@@ -341,8 +341,8 @@ impl Scenario {
         for (i, v) in f.grasp.initial.iter().chain(&f.grasp.goal).enumerate() {
             check::finite(if i < 3 { "grasp.initial" } else { "grasp.goal" }, *v)?;
         }
-        check::positive("friction.mu_plan", f.friction.mu_plan)?;
         let (lo, hi) = crate::pinch::MU_RANGE;
+        check::within("friction.mu_plan", f.friction.mu_plan, lo, hi)?;
         check::within("friction.mu_true", f.friction.mu_true, lo, hi)?;
         if f.loop_.max_iterations == 0 {
             return Err(key_err("loop.max_iterations", 0.0, ">= 1"));
