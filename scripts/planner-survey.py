@@ -69,6 +69,10 @@ def main():
         if run.returncode == 0:
             plan = json.loads(run.stdout)
             row.update(t_total=plan["t_total"], iterations=plan["iterations"])
+            # the μ ± 5 % and normal-force ± 5 % forward checks that could not be integrated
+            row["sensitivity_failed"] = [
+                k for k, v in plan["sensitivity"].items() if isinstance(v, dict) and "failed" in v
+            ]
         else:
             err = [l for l in run.stderr.splitlines() if l.startswith("error")]
             row["error"] = err[0] if err else run.stderr.strip()[-200:]
@@ -81,7 +85,9 @@ def main():
     print(
         f"planned {len(planned)} of {len(results)} ({len(rejected)} rejected as invalid input); "
         f"median T_total {statistics.median(r['t_total'] for r in planned):.3f} s; "
-        f"CPU {sum(r['cpu_s'] for r in results):.1f} s"
+        f"CPU {sum(r['cpu_s'] for r in results):.1f} s; "
+        f"{sum(len(r['sensitivity_failed']) for r in planned)} of {4 * len(planned)} "
+        "sensitivity runs failed"
     )
     if args.out:
         with open(args.out, "w") as f:

@@ -344,3 +344,43 @@ fn slip_onset_newton_matches_the_projection_socp() {
     }
     assert!(compared > 20);
 }
+
+#[test]
+fn a_wrench_grazing_the_limit_surface_slips_along_its_normal() {
+    // A smooth slip onset is found by bisection, where s(w) exceeds 1 by ~1e-13. The onset
+    // there was round-off in an arbitrary direction (slip turned back within any step and
+    // the integration failed); it must be the limit of the onsets further out.
+    let model = pinch(0.16);
+    let m = model.mass_matrix();
+    let mut rng = Rng::new(29);
+    for _ in 0..40 {
+        let r_f = Vector2::new(rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02));
+        let gls = model.limit_surface(&r_f, 0.0).unwrap();
+        let w = rng.vec3([2.0, 2.0, 0.05]);
+        let on_surface = w / gls.utilization(&w).unwrap().s;
+        let onset = |eps: f64| {
+            gls.slip_onset(&m, &(on_surface * (1.0 + eps)))
+                .unwrap()
+                .unwrap()
+        };
+        // the onset grows ∝ s − 1 along a direction that converges (O(s − 1) in angle)
+        let reference = onset(1e-9);
+        for eps in [1e-13, 1e-11] {
+            let d = onset(eps);
+            let angle = d
+                .normalize()
+                .dot(&reference.normalize())
+                .clamp(-1.0, 1.0)
+                .acos();
+            let ratio = d.norm() / reference.norm() / (eps / 1e-9);
+            assert!(
+                (ratio - 1.0).abs() < 0.01,
+                "eps {eps}: |Δ| {ratio} × (s − 1)-proportional"
+            );
+            assert!(
+                angle < 1e-6,
+                "eps {eps}: {angle} rad from the onset at 1e-9"
+            );
+        }
+    }
+}

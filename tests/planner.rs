@@ -238,3 +238,49 @@ fn a_plan_that_fails_its_forward_check_is_not_returned() {
         "closest miss of all starts {all} > the first start's {one}"
     );
 }
+
+#[test]
+fn an_execution_that_re_sticks_mid_slide_integrates_and_is_continuous_in_mu() {
+    // The §IX-A plan at μ = 0.2 executed at μ + 5 %: the slide stops early, the grasp sticks,
+    // and it slips again inside the slide where the sticking wrench leaves the limit surface
+    // smoothly. That onset used to fail ("slip cannot start or stop"), so the plan had no
+    // μ + 5 % sensitivity.
+    use slidegrasp::dynamics::{ContactMode, HandTrajectory, IntegratorOptions, simulate};
+    use slidegrasp::pinch::PinchGrasp;
+    let req = request(REPOS.0, REPOS.1, 0.2);
+    let p = plan(&req).unwrap();
+    assert!(p.sensitivity.mu_plus.is_ok(), "{:?}", p.sensitivity.mu_plus);
+    let traj = p.trajectory();
+    let knots = traj.knots();
+    let opts = IntegratorOptions {
+        step: 5e-4,
+        sample_interval: 0.01,
+    };
+    let finals = [1.04, 1.05, 1.06].map(|f| {
+        let model = PinchGrasp::new(PinchParams {
+            mu: 0.2 * f,
+            ..req.params
+        })
+        .unwrap();
+        let sim = simulate(&model, &traj, &req.r_init, &opts).unwrap();
+        if f == 1.05 {
+            // a re-stick and a new onset, both inside the slide (T₁, T₁ + T₂)
+            let inside = |m| {
+                sim.events
+                    .iter()
+                    .any(|e| e.mode == m && e.t > knots[1] && e.t < knots[2])
+            };
+            assert!(
+                inside(ContactMode::Stick) && inside(ContactMode::Slip),
+                "{:?}",
+                sim.events
+            );
+        }
+        sim.final_r_b
+    });
+    // the final grasp moves smoothly with μ through it: the midpoint's deviation from the
+    // chord is second order
+    let chord = finals[2] - finals[0];
+    let bend = finals[1] - (finals[0] + finals[2]) * 0.5;
+    assert!(bend.norm() <= 0.1 * chord.norm(), "{finals:?}");
+}

@@ -318,7 +318,15 @@ impl GraspLimitSurface {
         let m_inv = m
             .try_inverse()
             .ok_or_else(|| fail("singular mass matrix".into()))?;
-        if let Some(d) = self.onset_newton(m, &m_inv, w_req, m_inv * (w_req - w_req / util.s)) {
+        // Newton starts from the first-order solution Δ₁ = t ν*: along the surface's normal
+        // at w/s (the dual optimum ν* ∝ ∇s), the length from the equation dotted with ν*
+        // (Euler: ν*ᵀ∇h(ν*) = h(ν*), and wᵀν* = s h(ν*)). Its direction is right to an angle
+        // O(s − 1), so it is also the answer where s − 1 is at the rounding level and the
+        // equation cannot be resolved (the start m⁻¹(w − w/s) and the SOCP's projection
+        // then gave a slip of round-off size in an arbitrary direction).
+        let nu = util.gradient;
+        let first = nu * ((util.s - 1.0) * self.support(&nu) / nu.dot(&(m * nu)));
+        if let Some(d) = self.onset_newton(m, &m_inv, w_req, first) {
             return Ok(Some(d));
         }
         // Newton stalled: the projection SOCP is the reference (slower, always convex); its
@@ -330,7 +338,16 @@ impl GraspLimitSurface {
                 "projection returned zero slip for an outside wrench".into(),
             ));
         }
-        Ok(Some(self.onset_newton(m, &m_inv, w_req, d).unwrap_or(d)))
+        if let Some(d) = self.onset_newton(m, &m_inv, w_req, d) {
+            return Ok(Some(d));
+        }
+        // neither converged: the one that better satisfies M Δ + ∇h(Δ) = w_req
+        let residual = |d: &Vector3<f64>| (m * d + self.sliding_wrench(d) - w_req).norm();
+        Ok(Some(if residual(&first) <= residual(&d) {
+            first
+        } else {
+            d
+        }))
     }
 
     /// Newton with backtracking on `½ΔᵀMΔ + h(Δ) − wᵀΔ` from `d`; `None` unless stationary
