@@ -411,6 +411,43 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
         assert_eq!(code, 2, "{err}");
         assert!(err.contains(&flag[2..]) && err.contains(range), "{err}");
     }
+    // a reference that is not a motion of the arm: q1 at 50 rad (MuJoCo's joint-limit forces
+    // blew up and reset its state; it reported a 28 m miss with exit 0), and a 1 rad jump of
+    // q1 between two samples with the speeds unchanged (executed as a best effort)
+    let text = std::fs::read_to_string(&plan).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let q1 = header.iter().position(|c| *c == "q1").unwrap();
+    let edited = |edit: &dyn Fn(usize, f64) -> f64| -> String {
+        text.lines()
+            .enumerate()
+            .map(|(k, line)| {
+                if k == 0 {
+                    return line.to_string();
+                }
+                let mut f: Vec<String> = line.split(',').map(String::from).collect();
+                f[q1] = edit(k, f[q1].parse().unwrap()).to_string();
+                f.join(",")
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    for (name, text, says) in [
+        ("far.csv", edited(&|_, _| 50.0), "range"),
+        (
+            "jump.csv",
+            edited(&|k, q| if k == 50 { q + 1.0 } else { q }),
+            "position step",
+        ),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let (code, _, err) = run(&["simulate", "--plan", path.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(
+            err.contains("q1 (WAM joint 1)") && err.contains(says),
+            "{name}: {err}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

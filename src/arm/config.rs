@@ -13,6 +13,9 @@ pub enum Elbow {
     Negative,
 }
 
+/// The joints by index with the WAM joints they stand for (§IX: joints 1, 4 and 6).
+pub const JOINT_NAMES: [&str; 3] = ["q1 (WAM joint 1)", "q2 (WAM joint 4)", "q3 (WAM joint 6)"];
+
 /// The planar 3R arm. SI units, radians.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -9,5 +9,5 @@
 mod config;
 mod kinematics;
 
-pub use config::{ArmConfig, Elbow};
+pub use config::{ArmConfig, Elbow, JOINT_NAMES};
 pub use kinematics::{JointState, Planar3R};

@@ -8,7 +8,7 @@ use super::guess::{GuessSettings, candidates};
 use super::slide::SlideProfile;
 use super::sqp::{self, Nlp, SqpOptions, SqpStatus};
 use super::trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};
-use crate::arm::{ArmConfig, JointState, Planar3R};
+use crate::arm::{ArmConfig, JOINT_NAMES, JointState, Planar3R};
 use crate::dynamics::{GraspModel, HandState, HandTrajectory, IntegratorOptions, T, simulate};
 use crate::error::{Error, Result, check};
 use crate::friction::GraspLimitSurface;
@@ -391,8 +391,6 @@ struct Problem<'a> {
     g: Vector3<f64>,
 }
 
-const JOINT: [&str; 3] = ["q1 (WAM joint 1)", "q2 (WAM joint 4)", "q3 (WAM joint 6)"];
-
 /// The friction utilization `s(w)` of one constraint sample, linearized:
 /// `s(w′) ≈ s + ∇s·(w′ − w)` (exact to first order, [`crate::friction::Utilization`]).
 struct LinearUtilization {
@@ -604,7 +602,7 @@ impl<'a> Problem<'a> {
             });
             let js = self.arm.joint_state_relaxed(&p.hand, &q_ref);
             q_ref = js.q;
-            for (i, joint) in JOINT.iter().enumerate() {
+            for (i, joint) in JOINT_NAMES.iter().enumerate() {
                 let range = cfg.q_max[i] - cfg.q_min[i];
                 col.push((js.q[i] - cfg.q_max[i]) / range, || {
                     format!(

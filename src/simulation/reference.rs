@@ -1,6 +1,7 @@
 //! The joint-space reference an execution tracks: from a [`Plan`] or its CSV.
 use nalgebra::Vector3;
 
+use crate::arm::{ArmConfig, JOINT_NAMES};
 use crate::error::{Error, Result};
 use crate::planning::{Phase, Plan};
 
@@ -45,6 +46,65 @@ impl JointReference {
             });
         }
         Ok(Self { points })
+    }
+
+    /// Whether this is a motion of the arm: every sample within the joints' ranges and Table
+    /// I's speeds and accelerations (to 10⁻⁶, relative for the rates: a plan's dense samples
+    /// keep them to rounding), and consecutive samples as consistent as any motion with
+    /// `|q̈| ≤ q̈_max` is: `|Δq − ½(q̇ₐ + q̇_b)Δt| ≤ q̈_max Δt²/4` (the trapezoid rule's error
+    /// is `∫(t − t_mid) q̈ dt`) and `|Δq̇| ≤ q̈_max Δt`. A reference far outside a joint's
+    /// range made MuJoCo's joint-limit forces blow up (it reset its state mid-run and
+    /// `simulate` reported a 28 m miss with exit 0); positions that jump between samples were
+    /// executed as a best effort and reported as a result.
+    pub fn check_motion(&self, arm: &ArmConfig) -> Result<()> {
+        const TOL: f64 = 1e-6;
+        let bad =
+            |p: &RefPoint, name: &str, what: &str, v: f64, limit: String| Error::InvalidInput {
+                field: format!("reference {name} {what} at t = {:.4} s", p.t),
+                value: format!("{v}"),
+                limit,
+            };
+        for (k, p) in self.points.iter().enumerate() {
+            for (i, name) in JOINT_NAMES.iter().enumerate() {
+                let (lo, hi, a) = (arm.q_min[i], arm.q_max[i], arm.qdd_max[i]);
+                if !(p.q[i] >= lo - TOL && p.q[i] <= hi + TOL) {
+                    let limit = format!("within [{lo}, {hi}] rad (the joint's range)");
+                    return Err(bad(p, name, "position", p.q[i], limit));
+                }
+                if p.qd[i].abs() > arm.qd_max[i] * (1.0 + TOL) {
+                    let limit = format!("within ±{} rad/s (Table I)", arm.qd_max[i]);
+                    return Err(bad(p, name, "speed", p.qd[i], limit));
+                }
+                if p.qdd[i].abs() > a * (1.0 + TOL) {
+                    let limit = format!("within ±{a} rad/s² (Table I)");
+                    return Err(bad(p, name, "acceleration", p.qdd[i], limit));
+                }
+                let Some(prev) = k.checked_sub(1).map(|j| &self.points[j]) else {
+                    continue;
+                };
+                let dt = p.t - prev.t;
+                let gap = p.q[i] - prev.q[i] - 0.5 * (prev.qd[i] + p.qd[i]) * dt;
+                let bound = a * dt * dt / 4.0 * (1.0 + TOL) + 1e-9;
+                if gap.abs() > bound {
+                    let limit =
+                        format!("the step its speeds give to within q̈_max Δt²/4 = {bound:.3e} rad");
+                    return Err(bad(
+                        p,
+                        name,
+                        "position step from the last sample",
+                        gap,
+                        limit,
+                    ));
+                }
+                let dv = p.qd[i] - prev.qd[i];
+                let bound = a * dt * (1.0 + TOL) + 1e-9;
+                if dv.abs() > bound {
+                    let limit = format!("within q̈_max Δt = {bound:.3e} rad/s (Table I)");
+                    return Err(bad(p, name, "speed step from the last sample", dv, limit));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// From a plan's samples.

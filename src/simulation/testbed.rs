@@ -379,6 +379,7 @@ pub fn execute_from(
     check::positive("kp", opts.kp)?;
     check::non_negative("kd", opts.kd)?;
     check::non_negative("vision_mm", opts.vision_mm)?;
+    reference.check_motion(&testbed.params().arm)?;
     let start = Instant::now();
     let dt = testbed.params().timestep;
     // a tick is a whole number of simulation steps
