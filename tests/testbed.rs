@@ -392,3 +392,35 @@ fn the_hand_meets_the_planned_velocity_across_the_acceleration_jumps() {
         );
     }
 }
+
+#[test]
+fn a_run_mujoco_declares_unstable_is_an_error_not_a_result() {
+    // Links of 1 mg without armature under a 10⁶ s⁻² position gain: MuJoCo meets a huge
+    // acceleration, resets its state and goes on, and the reset plate reported a final
+    // error of 0.0 mm.
+    let p = plan(&PlanRequest::section_ix_a()).unwrap();
+    let params = TestbedParams {
+        link_mass: [1e-6; 3],
+        joint_armature: [0.0; 3],
+        joint_damping: [0.0; 3],
+        ..TestbedParams::default()
+    };
+    let mut tb = Testbed::new(&params).unwrap();
+    let opts = ExecutionOptions {
+        kp: 1e6,
+        kd: 2e3,
+        ..ExecutionOptions::default()
+    };
+    let e = execute(&mut tb, &JointReference::from_plan(&p), &opts)
+        .expect_err("an unstable run must not report a grasp")
+        .to_string();
+    assert!(e.contains("unstable") && e.contains("reset"), "{e}");
+    // the same testbed at gains it can take runs: `place` clears MuJoCo's warnings
+    let gentle = ExecutionOptions {
+        kp: 400.0,
+        kd: 40.0,
+        ..ExecutionOptions::default()
+    };
+    let rep = execute(&mut tb, &JointReference::from_plan(&p), &gentle);
+    assert!(rep.is_ok(), "{rep:?}");
+}

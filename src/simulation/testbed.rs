@@ -217,6 +217,23 @@ impl Testbed {
         self.data.step();
     }
 
+    /// MuJoCo's instability warning since the last [`Testbed::place`], if any: on a NaN,
+    /// infinite or huge position, velocity or acceleration it resets the state and goes on,
+    /// so a run that raised one has no result.
+    pub fn instability(&self) -> Option<String> {
+        [
+            (MjtWarning::mjWARN_BADQPOS, "position"),
+            (MjtWarning::mjWARN_BADQVEL, "velocity"),
+            (MjtWarning::mjWARN_BADQACC, "acceleration"),
+        ]
+        .into_iter()
+        .find_map(|(w, what)| {
+            let stat = &self.data.warning()[w as usize];
+            (stat.number > 0)
+                .then(|| format!("NaN, infinite or huge {what} at DOF {}", stat.lastinfo))
+        })
+    }
+
     /// The hand pose from the simulated joints (forward kinematics of the 3R arm).
     pub fn hand_pose(&self) -> Vector3<f64> {
         self.arm.forward(&self.joints().0)
@@ -446,6 +463,15 @@ pub fn execute_from(
         for _ in 0..per_tick {
             testbed.step();
             steps += 1;
+        }
+        if let Some(w) = testbed.instability() {
+            return Err(mj_err(
+                "simulation",
+                format!(
+                    "unstable by t = {:.3} s ({w}); MuJoCo reset its state",
+                    t + tick
+                ),
+            ));
         }
     }
     let r0 = r_at(&samples, 0.0).unwrap_or_default();
