@@ -80,7 +80,6 @@ impl PinchParams {
         check::positive("l_s", self.l_s)?;
         check::finite("s", self.s)?;
         check::positive("a", self.a)?;
-        check::positive("mu", self.mu)?;
         check::within("mu", self.mu, MU_RANGE.0, MU_RANGE.1)?;
         check::positive("c", self.c)?;
         if self.s >= 0.0 {

@@ -369,7 +369,6 @@ impl Scenario {
                 ),
             ));
         }
-        check::positive("simulation.timestep", f.simulation.timestep)?;
         let (lo, hi) = crate::simulation::TIMESTEP_RANGE;
         check::within("simulation.timestep", f.simulation.timestep, lo, hi)?;
         // the control tick (500 Hz) is a whole number of steps

@@ -100,7 +100,6 @@ impl TestbedParams {
         self.pinch.validate()?;
         self.arm.validate()?;
         check::within("mu_true", self.mu_true, MU_RANGE.0, MU_RANGE.1)?;
-        check::positive("timestep", self.timestep)?;
         check::within(
             "timestep",
             self.timestep,
