@@ -2,12 +2,14 @@
 //! rotation, a mixed one). Run: `cargo bench --bench planner` (add `RAYON_NUM_THREADS=1` for
 //! one thread). The pure rotation has no plan at μ = 0.16 (WAM joint 6's range and
 //! acceleration bind, tests/planner.rs); it is benchmarked at μ = 0.08, where it plans, and at
-//! 0.16 to its infeasibility verdict.
+//! 0.16 to its infeasibility verdict. The group `replan` plans two neighbours of §IX-A (the
+//! initial grasp 2.8 mm and 2° away; μ = 0.17) cold and warm from §IX-A's plan
+//! ([`plan_warm`]).
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use slidegrasp::arm::ArmConfig;
 use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{PlanRequest, PlannerOptions, plan, plan_warm};
 use std::hint::black_box;
 
 fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
@@ -57,6 +59,24 @@ fn bench(c: &mut Criterion) {
         let req = request(init, goal, mu);
         g.bench_function(name, |b| {
             b.iter(|| black_box(plan(black_box(&req)).is_ok()))
+        });
+    }
+    g.finish();
+    let warm = plan(&request([-0.011, -0.022, 164.0], [0.0, 0.0, 180.0], 0.16))
+        .expect("§IX-A plans")
+        .warm_start();
+    let mut g = c.benchmark_group("replan");
+    g.sample_size(10);
+    for (name, init, mu) in [
+        ("ix-a neighbour 2.8 mm 2 deg", [-0.013, -0.020, 166.0], 0.16),
+        ("ix-a at mu 0.17", [-0.011, -0.022, 164.0], 0.17),
+    ] {
+        let req = request(init, [0.0, 0.0, 180.0], mu);
+        g.bench_function(format!("{name} cold"), |b| {
+            b.iter(|| black_box(plan(black_box(&req)).is_ok()))
+        });
+        g.bench_function(format!("{name} warm"), |b| {
+            b.iter(|| black_box(plan_warm(black_box(&req), &warm).is_ok()))
         });
     }
     g.finish();

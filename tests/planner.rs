@@ -9,7 +9,9 @@ use nalgebra::Vector3;
 use slidegrasp::Error;
 use slidegrasp::arm::ArmConfig;
 use slidegrasp::pinch::PinchParams;
-use slidegrasp::planning::{CoarseSearch, Phase, Plan, PlanRequest, PlannerOptions, plan};
+use slidegrasp::planning::{
+    CoarseSearch, Phase, Plan, PlanRequest, PlannerOptions, plan, plan_warm,
+};
 
 fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
     PlanRequest {
@@ -33,7 +35,11 @@ const ROTATION_MU: f64 = 0.08;
 
 /// Plans `req` and checks the plan: limits on the dense samples, margin, goal, forward check.
 fn checked_plan(req: &PlanRequest) -> Plan {
-    let p = plan(req).unwrap();
+    checked(req, plan(req).unwrap())
+}
+
+/// Checks a plan of `req` as [`checked_plan`] does.
+fn checked(req: &PlanRequest, p: Plan) -> Plan {
     let cfg = &req.arm;
     // dense 500 Hz samples cover the lead-in rest and the whole motion, and T₁ is a sample
     let total = p.vars.t1 + p.vars.t2 + p.vars.t3;
@@ -128,6 +134,39 @@ fn planning_is_deterministic() {
     assert_eq!(a.vars.to_vec(), c.vars.to_vec());
     assert_eq!(a.evaluations, c.evaluations);
     assert_eq!(a.sensitivity, c.sensitivity);
+}
+
+#[test]
+fn a_warm_start_plans_a_neighbour_in_fewer_iterations_and_falls_back_when_it_fails() {
+    let req = request(REPOS.0, REPOS.1, 0.16);
+    let base = checked_plan(&req);
+    let warm = base.warm_start();
+    let total = |p: &Plan| p.vars.t1 + p.vars.t2 + p.vars.t3;
+    // from its own solution the search starts at a local optimum and stays there (measured:
+    // 5 + 6 iterations against 61 + 6 cold)
+    let again = checked(&req, plan_warm(&req, &warm).unwrap());
+    assert_eq!(again.starts, 1);
+    assert!(
+        again.iterations * 2 < base.iterations,
+        "{}",
+        again.iterations
+    );
+    assert!((total(&again) - total(&base)).abs() < 1e-3 * total(&base));
+    // a neighbour 2.8 mm and 2° away reaches the cold plan's T_total (measured: 0.3500 s
+    // both, 15 + 3 iterations against 77 + 3)
+    let near = request([-0.013, -0.020, 166.0], REPOS.1, 0.16);
+    let cold = checked_plan(&near);
+    let from = checked(&near, plan_warm(&near, &warm).unwrap());
+    assert_eq!(from.starts, 1);
+    assert!(from.iterations * 2 < cold.iterations);
+    assert!((total(&from) - total(&cold)).abs() < 1e-3 * total(&cold));
+    // at μ = 0.2 the search from μ = 0.16's plan fails, and the cold starts find the cold
+    // plan itself, one start later
+    let high = request(REPOS.0, REPOS.1, 0.2);
+    let cold = checked_plan(&high);
+    let fell_back = checked(&high, plan_warm(&high, &warm).unwrap());
+    assert_eq!(fell_back.starts, cold.starts + 1);
+    assert_eq!(fell_back.vars.to_vec(), cold.vars.to_vec());
 }
 
 #[test]

@@ -36,7 +36,7 @@ mod trajectory;
 pub use cubic::Cubic;
 pub use planner::{
     CoarseSearch, ForwardCheck, Objective, Plan, PlanRequest, PlanSample, PlannerOptions,
-    RATE_RANGE, Sensitivity, max_feasible_mu, plan,
+    RATE_RANGE, Sensitivity, WarmStart, max_feasible_mu, plan, plan_warm,
 };
 pub use slide::{SlideNodes, SlideProfile};
 pub use trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};

@@ -1,7 +1,7 @@
 //! The planning driver: request → guesses → SQP → dense resampling → forward check.
 use std::time::Instant;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::guess::{GuessSettings, candidates};
@@ -217,7 +217,7 @@ pub struct Plan {
     pub refine_iterations: usize,
     /// Objective and constraint evaluations, all starts.
     pub evaluations: usize,
-    /// Initial guesses tried.
+    /// Initial guesses tried (a warm start, [`plan_warm`], counts as one).
     pub starts: usize,
     /// Objective value.
     pub objective_value: f64,
@@ -240,9 +240,19 @@ pub struct Plan {
     /// Friction and normal-force sensitivity.
     pub sensitivity: Sensitivity,
     profile: SlideProfile,
+    /// The SQP's Hessian model at the end (scaled variables), for [`Plan::warm_start`].
+    hessian: DMatrix<f64>,
 }
 
 impl Plan {
+    /// A start for [`plan_warm`] of a related request (a nearby grasp, another μ).
+    pub fn warm_start(&self) -> WarmStart {
+        WarmStart {
+            vars: self.vars,
+            hessian: self.hessian.clone(),
+        }
+    }
+
     /// The planned motion, from t = 0 at its start (the samples' time is `lead_in` later).
     pub fn trajectory(&self) -> Trajectory<'_> {
         Trajectory::new(
@@ -869,6 +879,27 @@ fn forward_check(
 
 /// Plans the regrasp. Errors name the binding constraint when no plan exists.
 pub fn plan(req: &PlanRequest) -> Result<Plan> {
+    plan_from(req, None)
+}
+
+/// [`plan`], tried first from a related plan's solution and Hessian model
+/// ([`Plan::warm_start`]): the coarse search from there, then the refinement, as for a cold
+/// start. If that start fails, the cold starts follow as in [`plan`]. For a neighbour (a grasp
+/// a few mm or degrees away, μ a few per cent off) it takes a fraction of the iterations,
+/// mostly to the same plan; from a distant one it may end at a worse local optimum than the
+/// cold starts would (README, "Warm starts").
+pub fn plan_warm(req: &PlanRequest, warm: &WarmStart) -> Result<Plan> {
+    plan_from(req, Some(warm))
+}
+
+/// Where [`plan_warm`] starts: a plan's design variables and the SQP's Hessian model there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    vars: DesignVars,
+    hessian: DMatrix<f64>,
+}
+
+fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
     let start = Instant::now();
     validate(req)?;
     let o = req.options;
@@ -896,53 +927,57 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         .transpose()?;
     let search = coarse.as_ref().unwrap_or(&problem);
     let p = &req.params;
-    let sum_n = p.f_n1().abs() + p.f_n2();
-    let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
-    let alpha_limit = 0.25 * (1.0 - o.margin) * p.c * p.a * p.mu * sum_n / p.inertia;
-    let [l1, l2, _] = req.arm.links;
-    let home = Vector3::new(req.arm.base[0] + 0.75 * (l1 + l2), req.arm.base[1], 0.0);
-    let mut guesses = Vec::new();
-    for t2 in [0.15, 0.25] {
-        guesses.extend(candidates(
-            search.profile,
-            &req.r_init,
-            &req.r_goal,
-            &GuessSettings {
-                t2,
-                accel_limit,
-                alpha_limit,
-                home,
-                headings: o.headings.max(1),
-            },
-        ));
-    }
-    // each heading also with the wrist joint centred in its range
-    let centred: Vec<DesignVars> = guesses
-        .iter()
-        .map(|&g| search.centre_wrist_joint(g))
-        .collect();
-    guesses.extend(centred);
-    // try the least-violating starts first
-    let mut scored: Vec<(f64, DesignVars)> = guesses
-        .drain(..)
-        .filter_map(|g| {
-            search
-                .evaluate(&g.to_vec())
-                .ok()
-                .map(|(_, c)| (c.iter().fold(0.0f64, |m, &v| m.max(v)), g))
-        })
-        .collect();
-    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // the physics-based starts, least violating first (not built when a warm start plans)
+    let cold_starts = || -> Vec<(f64, DesignVars)> {
+        let sum_n = p.f_n1().abs() + p.f_n2();
+        let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
+        let alpha_limit = 0.25 * (1.0 - o.margin) * p.c * p.a * p.mu * sum_n / p.inertia;
+        let [l1, l2, _] = req.arm.links;
+        let home = Vector3::new(req.arm.base[0] + 0.75 * (l1 + l2), req.arm.base[1], 0.0);
+        let mut guesses = Vec::new();
+        for t2 in [0.15, 0.25] {
+            guesses.extend(candidates(
+                search.profile,
+                &req.r_init,
+                &req.r_goal,
+                &GuessSettings {
+                    t2,
+                    accel_limit,
+                    alpha_limit,
+                    home,
+                    headings: o.headings.max(1),
+                },
+            ));
+        }
+        // each heading also with the wrist joint centred in its range
+        let centred: Vec<DesignVars> = guesses
+            .iter()
+            .map(|&g| search.centre_wrist_joint(g))
+            .collect();
+        guesses.extend(centred);
+        // try the least-violating starts first
+        let mut scored: Vec<(f64, DesignVars)> = guesses
+            .drain(..)
+            .filter_map(|g| {
+                search
+                    .evaluate(&g.to_vec())
+                    .ok()
+                    .map(|(_, c)| (c.iter().fold(0.0f64, |m, &v| m.max(v)), g))
+            })
+            .collect();
+        scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+        scored
+    };
     let (lower, upper, scale) = bounds_and_scale();
     let mut evaluations = 0;
     // the full problem from a coarse end point, repeated in rounds (each warm-started from the
     // last one's Hessian model) while the full sampling still finds it violated, up to the
     // search's iteration budget: (report, iterations)
     let refine = |c: CoarseSearch,
-                  from: &sqp::SqpReport,
+                  mut x: Vec<f64>,
+                  mut hessian: DMatrix<f64>,
                   evaluations: &mut usize|
      -> Result<(sqp::SqpReport, usize)> {
-        let (mut x, mut hessian) = (from.x.clone(), from.hessian.clone());
         let mut max_iterations = c.refine_iterations;
         let mut its = 0;
         loop {
@@ -967,7 +1002,20 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     // the tolerances, error): the verdict if no start succeeds
     let mut rejected = None;
     let mut starts = 0;
-    for (_, g) in scored.iter().take(o.max_starts) {
+    // the warm start first, if any, then the cold ones (built only when reached)
+    let mut cold: Option<Vec<(f64, DesignVars)>> = None;
+    let warm_starts = usize::from(warm.is_some());
+    loop {
+        let (g, hessian) = match warm {
+            Some(w) if starts == 0 => (w.vars, Some(&w.hessian)),
+            _ => match cold
+                .get_or_insert_with(cold_starts)
+                .get(starts - warm_starts)
+            {
+                Some(&(_, g)) if starts - warm_starts < o.max_starts => (g, None),
+                _ => break,
+            },
+        };
         starts += 1;
         if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
             let (_, c, labels) = search.evaluate_labelled(&g.to_vec(), true)?;
@@ -979,7 +1027,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             }
         }
         // a start whose subproblems break down is abandoned, not the whole plan
-        let Ok(rep) = sqp::solve(search, &g.to_vec(), &lower, &upper, &scale, &o.sqp) else {
+        let Ok(rep) = sqp::solve_warm(search, &g.to_vec(), &lower, &upper, &scale, &o.sqp, hessian)
+        else {
             continue;
         };
         evaluations += rep.evaluations;
@@ -988,7 +1037,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         // violated moves the search on to the next start
         let end = match o.coarse {
             Some(c) if rep.max_violation <= o.sqp.feasibility_tol => {
-                let Ok((r, its)) = refine(c, &rep, &mut evaluations) else {
+                let Ok((r, its)) = refine(c, rep.x.clone(), rep.hessian.clone(), &mut evaluations)
+                else {
                     continue;
                 };
                 (
@@ -1047,7 +1097,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             // every search broke down (its subproblems failed: at μ = 1.5 the violations are
             // large enough that clarabel reports the elastic QP infeasible): the verdict is
             // the least violating start's, said to be one
-            (None, None) => match scored.first() {
+            (None, None) => match cold.as_ref().and_then(|c| c.first()) {
                 Some((_, g)) => match problem.infeasible(&g.to_vec())? {
                     Error::Infeasible { binding, violation } => Error::Infeasible {
                         binding: format!(
@@ -1171,6 +1221,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         forward,
         sensitivity,
         profile,
+        hessian: rep.hessian,
     })
 }
 
@@ -1184,25 +1235,30 @@ pub fn max_feasible_mu(
 ) -> Result<(Option<f64>, Option<String>)> {
     check::positive("max-mu lower bound", lo)?;
     check::greater_than("max-mu upper bound", hi, "lower bound", lo)?;
-    let feasible = |mu: f64| -> std::result::Result<(), String> {
+    // each μ is planned warm from the plan at the highest feasible μ so far (a neighbour)
+    let feasible = |mu: f64, warm: Option<&WarmStart>| -> std::result::Result<Plan, String> {
         let r = PlanRequest {
             params: PinchParams { mu, ..req.params },
             ..req.clone()
         };
-        plan(&r).map(|_| ()).map_err(|e| e.to_string())
+        plan_from(&r, warm).map_err(|e| e.to_string())
     };
-    if let Err(e) = feasible(lo) {
-        return Ok((None, Some(e)));
-    }
-    if feasible(hi).is_ok() {
+    let mut warm = match feasible(lo, None) {
+        Ok(p) => p.warm_start(),
+        Err(e) => return Ok((None, Some(e))),
+    };
+    if feasible(hi, Some(&warm)).is_ok() {
         return Ok((Some(hi), None));
     }
     let (mut a, mut b) = (lo, hi);
     let mut why = None;
     while b - a > tol {
         let mid = 0.5 * (a + b);
-        match feasible(mid) {
-            Ok(()) => a = mid,
+        match feasible(mid, Some(&warm)) {
+            Ok(p) => {
+                a = mid;
+                warm = p.warm_start();
+            }
             Err(e) => {
                 b = mid;
                 why = Some(e);

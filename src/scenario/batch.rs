@@ -5,8 +5,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::config::Scenario;
-use super::runner::{ScenarioReport, run};
+use super::runner::{ScenarioReport, run, run_warm};
 use crate::error::Result;
+use crate::planning::plan;
 
 /// Median, quartiles and extremes of a sample (Fig. 18/19's boxes and whiskers).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -67,7 +68,8 @@ pub struct BatchReport {
 }
 
 /// Runs `scenario.batch.trials` loops in parallel, trial i from the initial grasp moved
-/// uniformly within the spreads by a generator seeded with `seed + i`.
+/// uniformly within the spreads by a generator seeded with `seed + i`, its first plan warm
+/// from the nominal grasp's ([`run_warm`]).
 pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
     let b = scenario.batch;
     let progress = indicatif::ProgressBar::new(b.trials as u64);
@@ -76,6 +78,11 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     progress.set_message(scenario.name.clone());
+    // the trials' first plans start warm from the plan of the nominal initial grasp (their
+    // neighbour); if it has none, they plan cold
+    let nominal = plan(&scenario.plan_request(scenario.initial, scenario.mu_plan))
+        .ok()
+        .map(|p| p.warm_start());
     let reports: Vec<ScenarioReport> = (0..b.trials)
         .into_par_iter()
         .map(|i| {
@@ -90,7 +97,10 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
             s.initial += jitter;
             s.seed = scenario.seed.wrapping_add(1000 + i as u64);
             s.name = format!("{}#{i}", scenario.name);
-            let r = run(&s, &mut ());
+            let r = match &nominal {
+                Some(w) => run_warm(&s, &mut (), w),
+                None => run(&s, &mut ()),
+            };
             progress.inc(1);
             r
         })

@@ -13,4 +13,4 @@ mod runner;
 pub use batch::{BatchReport, Spread, run_batch};
 pub use config::{BatchSettings, Estimator, Scenario};
 pub use estimate::{MuEstimate, estimate_mu};
-pub use runner::{IterationRecord, LoopObserver, ScenarioReport, Verdict, run};
+pub use runner::{IterationRecord, LoopObserver, ScenarioReport, Verdict, run, run_warm};

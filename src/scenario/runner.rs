@@ -8,7 +8,7 @@ use super::config::{Estimator, Scenario};
 use super::estimate::{MuEstimate, estimate_mu};
 use crate::arm::Planar3R;
 use crate::error::{Error, Result};
-use crate::planning::{Plan, plan};
+use crate::planning::{Plan, WarmStart, plan, plan_warm};
 use crate::simulation::{
     ExecutionOptions, ExecutionReport, JointReference, Testbed, TestbedParams, execute_from,
 };
@@ -119,6 +119,24 @@ fn error(r: &Vector3<f64>, goal: &Vector3<f64>) -> [f64; 2] {
 /// Runs the loop: measure → plan → execute → measure (→ estimate μ) until within tolerance,
 /// out of iterations, or infeasible at the estimated μ.
 pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioReport> {
+    run_from(s, observer, None)
+}
+
+/// [`run`] with the first plan warm-started from `first` (a plan of a nearby initial grasp:
+/// [`plan_warm`]); the later iterations plan cold, since each corrects a different miss.
+pub fn run_warm(
+    s: &Scenario,
+    observer: &mut dyn LoopObserver,
+    first: &WarmStart,
+) -> Result<ScenarioReport> {
+    run_from(s, observer, Some(first))
+}
+
+fn run_from(
+    s: &Scenario,
+    observer: &mut dyn LoopObserver,
+    first: Option<&WarmStart>,
+) -> Result<ScenarioReport> {
     let world = TestbedParams {
         pinch: s.pinch,
         mu_true: s.mu_true,
@@ -156,7 +174,11 @@ pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioRepo
         }
         let req = s.plan_request(r_meas, mu);
         let t0 = Instant::now();
-        let p = match plan(&req) {
+        let planned = match first {
+            Some(w) if k == 1 => plan_warm(&req, w),
+            _ => plan(&req),
+        };
+        let p = match planned {
             Ok(p) => p,
             Err(e @ (Error::Infeasible { .. } | Error::ForwardCheckFailed { .. })) => {
                 let mu_at_least = records
