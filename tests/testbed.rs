@@ -424,3 +424,23 @@ fn a_run_mujoco_declares_unstable_is_an_error_not_a_result() {
     let rep = execute(&mut tb, &JointReference::from_plan(&p), &gentle);
     assert!(rep.is_ok(), "{rep:?}");
 }
+
+#[test]
+fn a_limit_surface_probe_mujoco_declares_unstable_is_an_error() {
+    // The same 1 mg links under identify-ls's fixed gains: MuJoCo resets the state, and the
+    // probes reported radial errors of 10⁵-10⁶ as measurements.
+    use slidegrasp::simulation::identify_limit_surface;
+    let params = TestbedParams {
+        link_mass: [1e-6; 3],
+        joint_armature: [0.0; 3],
+        joint_damping: [0.0; 3],
+        ..TestbedParams::default()
+    };
+    let e = identify_limit_surface(&params, 0.0)
+        .expect_err("an unstable probe must not report a wrench")
+        .to_string();
+    assert!(
+        e.contains("probe 'translation 0 deg'") && e.contains("unstable") && e.contains("reset"),
+        "{e}"
+    );
+}

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::model::{KEYFRAME_Q, TestbedParams};
 use super::testbed::Testbed;
-use crate::error::{Result, check};
+use crate::error::{Error, Result, check};
 use crate::friction::{Contact, GraspLimitSurface};
 use crate::pinch::{Finger, PinchParams, limit_surface_local};
 
@@ -115,6 +115,15 @@ pub fn identify_limit_surface(params: &TestbedParams, gamma: f64) -> Result<Vec<
             if k >= n_transient {
                 sum += applied;
             }
+        }
+        // a probe MuJoCo declared unstable (it reset the state) measured nothing
+        if let Some(w) = tb.instability() {
+            return Err(Error::SolverFailed {
+                solver: "MuJoCo",
+                status: format!(
+                    "limit-surface probe '{kind}': unstable ({w}); MuJoCo reset its state"
+                ),
+            });
         }
         // friction on the plate balances the servo force; move the moment to the pad centre
         let f_cm = -sum / n_average as f64;
