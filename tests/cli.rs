@@ -283,6 +283,99 @@ fn plan_json_and_csv_for_the_section_ix_a_case() {
 }
 
 #[test]
+fn plan_warm_from_an_earlier_plans_json_and_bad_warm_files() {
+    let dir = std::env::temp_dir().join(format!("slidegrasp-warm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, out, err) = run(&[
+        "plan",
+        "--init",
+        "-0.011,-0.022,164",
+        "--goal",
+        "0,0,180",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let first = dir.join("first.json");
+    std::fs::write(&first, &out).unwrap();
+    // a neighbour 2.8 mm and 2° away, cold and warm from the file: the same plan length in
+    // fewer iterations (measured 15 + 3 against 77 + 3)
+    let near = [
+        "plan",
+        "--init",
+        "-0.013,-0.020,166",
+        "--goal",
+        "0,0,180",
+        "--json",
+    ];
+    let cold = json(&near);
+    let mut args = near.to_vec();
+    args.extend(["--warm-from", first.to_str().unwrap()]);
+    let warm = json(&args);
+    let its = |v: &serde_json::Value| v["iterations"].as_u64().unwrap();
+    assert!(
+        2 * its(&warm) < its(&cold),
+        "{} vs {}",
+        its(&warm),
+        its(&cold)
+    );
+    let t = |v: &serde_json::Value| v["t_total"].as_f64().unwrap();
+    assert!((t(&warm) - t(&cold)).abs() < 1e-3 * t(&cold));
+    assert!(warm["forward_error_mm"].as_f64().unwrap() < 0.1);
+    // files that hold no usable warm start: exit 2, naming the file and the field
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let with = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut w = v.clone();
+        f(&mut w);
+        w.to_string()
+    };
+    let mut not_pd = with(&|_| {});
+    not_pd = not_pd.replacen("\"hessian\":[[", "\"hessian\":[[-", 1);
+    for (name, text, expect) in [
+        ("missing.json", None, "No such file"),
+        (
+            "text.json",
+            Some("plan: T1 = 0.05 s".to_string()),
+            "plan --json",
+        ),
+        (
+            "no-warm.json",
+            Some(with(&|w| w["warm_start"] = serde_json::Value::Null)),
+            "warm_start.vars",
+        ),
+        (
+            "short.json",
+            Some(with(&|w| {
+                w["warm_start"]["vars"] = serde_json::json!([0.1, 0.2])
+            })),
+            "15 design variables",
+        ),
+        (
+            "ragged.json",
+            Some(with(&|w| {
+                w["warm_start"]["hessian"][3] = serde_json::json!([1.0])
+            })),
+            "rows of different lengths",
+        ),
+        ("not-pd.json", Some(not_pd), "positive definite"),
+    ] {
+        let path = dir.join(name);
+        if let Some(text) = &text {
+            std::fs::write(&path, text).unwrap();
+        }
+        let mut args = near.to_vec();
+        args.extend(["--warm-from", path.to_str().unwrap()]);
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(
+            err.contains("warm-from") && err.contains(name) && err.contains(expect),
+            "{name}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn plan_bad_input_and_infeasible_goals() {
     let (code, _, err) = run(&["plan", "--init", "0,0", "--goal", "0,0,180"]);
     assert_eq!(code, 2);

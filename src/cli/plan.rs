@@ -3,7 +3,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, Vector3};
 use serde_json::json;
 
 use super::{CliError, Report};
@@ -11,7 +11,8 @@ use crate::arm::ArmConfig;
 use crate::error::Error;
 use crate::pinch::PinchParams;
 use crate::planning::{
-    ForwardCheck, Objective, Plan, PlanRequest, PlannerOptions, max_feasible_mu, plan,
+    ForwardCheck, Objective, Plan, PlanRequest, PlannerOptions, WarmStart, max_feasible_mu, plan,
+    plan_warm,
 };
 
 /// Arguments of `plan`.
@@ -50,9 +51,52 @@ pub struct PlanArgs {
     /// Also find the largest μ for which this regrasp is feasible (bisection on [--mu, 1]).
     #[arg(long = "max-mu")]
     pub max_mu: bool,
+    /// Start the search from an earlier plan's solution (the `warm_start` of a `plan --json`
+    /// output saved to this file), then from the cold starts if that fails: for a nearby
+    /// grasp or μ it plans in a fraction of the iterations.
+    #[arg(long = "warm-from")]
+    pub warm_from: Option<PathBuf>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Reads the `warm_start` of a `plan --json` output.
+fn read_warm_start(path: &PathBuf) -> Result<WarmStart, CliError> {
+    let field = format!("warm-from = {}", path.display());
+    let bad = |what: String| CliError::Input(format!("invalid {field}: {what}"));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| bad(format!("not the JSON of `slidegrasp plan --json` ({e})")))?;
+    let w = &v["warm_start"];
+    let numbers = |x: &serde_json::Value, what: &str| -> Result<Vec<f64>, CliError> {
+        x.as_array()
+            .and_then(|a| {
+                a.iter()
+                    .map(serde_json::Value::as_f64)
+                    .collect::<Option<Vec<_>>>()
+            })
+            .ok_or_else(|| bad(format!("warm_start.{what} is not an array of numbers")))
+    };
+    let vars = numbers(&w["vars"], "vars")?;
+    let rows = w["hessian"]
+        .as_array()
+        .ok_or_else(|| bad("warm_start.hessian is not an array of rows".into()))?
+        .iter()
+        .map(|r| numbers(r, "hessian"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let ncols = rows.first().map_or(0, Vec::len);
+    if rows.iter().any(|r| r.len() != ncols) {
+        return Err(bad(
+            "warm_start.hessian has rows of different lengths".into()
+        ));
+    }
+    let hessian = DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]);
+    Ok(WarmStart::new(
+        &format!("{field}: warm_start"),
+        &vars,
+        hessian,
+    )?)
 }
 
 /// Parses "x,y,deg" into `[x, y, deg]`.
@@ -162,13 +206,18 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
             path.display()
         )));
     }
+    let warm = args.warm_from.as_ref().map(read_warm_start).transpose()?;
     let max_mu = if args.max_mu {
         let (mu, why) = max_feasible_mu(&req, args.mu.min(0.05), 1.0, 0.0025)?;
         Some(json!({"max_mu": mu, "beyond": why}))
     } else {
         None
     };
-    let p = match plan(&req) {
+    let planned = match &warm {
+        Some(w) => plan_warm(&req, w),
+        None => plan(&req),
+    };
+    let p = match planned {
         Ok(p) => p,
         Err(e @ Error::Infeasible { .. }) if max_mu.is_some() => {
             return Err(CliError::Failed(format!(
@@ -194,6 +243,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         "refine_iterations": p.refine_iterations,
         "evaluations": p.evaluations,
         "starts": p.starts,
+        "warm_from": args.warm_from.as_ref().map(|f| f.display().to_string()),
         "max_utilization": p.max_utilization,
         "max_joint_speed_ratio": p.max_joint_ratio[0],
         "max_joint_accel_ratio": p.max_joint_ratio[1],
@@ -209,6 +259,12 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         },
         "max_mu": max_mu,
         "vars": p.vars.to_vec(),
+        "warm_start": {
+            "vars": p.warm_start().vars().to_vec(),
+            "hessian": p.warm_start().hessian().row_iter()
+                .map(|r| r.iter().copied().collect::<Vec<f64>>())
+                .collect::<Vec<_>>(),
+        },
         "paper": {"t1": 0.64, "t2": 0.29, "t3": 1.33},
     });
     let e = |c: &Result<ForwardCheck, String>| match c {
@@ -217,7 +273,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
     };
     let text = format!(
         "plan ({:?}, mu = {}): T1 = {:.3} s, T2 = {:.3} s, T3 = {:.3} s (paper: 0.64 / 0.29 / 1.33 s)\n\
-         solved in {:.1} ms ({} SQP iterations + {} refining, {} evaluations, {} starts); max utilization {:.3}\n\
+         solved in {:.1} ms ({} SQP iterations + {} refining, {} evaluations, {} starts{}); max utilization {:.3}\n\
          forward check: {:.4} mm / {:.4} deg\n\
          mu -{d}%: {}; mu +{d}%: {}\n\
          normal force -{d}%: {}; +{d}%: {}\n{}",
@@ -231,6 +287,10 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         p.refine_iterations,
         p.evaluations,
         p.starts,
+        args.warm_from
+            .as_ref()
+            .map(|f| format!(", the first warm from {}", f.display()))
+            .unwrap_or_default(),
         p.max_utilization,
         p.forward.error_mm,
         p.forward.error_deg,

@@ -892,11 +892,68 @@ pub fn plan_warm(req: &PlanRequest, warm: &WarmStart) -> Result<Plan> {
     plan_from(req, Some(warm))
 }
 
-/// Where [`plan_warm`] starts: a plan's design variables and the SQP's Hessian model there.
+/// Where [`plan_warm`] starts: a plan's design variables and the SQP's Hessian model there
+/// (scaled variables, symmetric positive definite).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WarmStart {
     vars: DesignVars,
     hessian: DMatrix<f64>,
+}
+
+impl WarmStart {
+    /// A warm start from its parts (e.g. read back from `slidegrasp plan --json`'s
+    /// `warm_start`): the variables finite, the Hessian model 15 × 15, finite, symmetric and
+    /// positive definite. Errors name `field`.vars or `field`.hessian.
+    pub fn new(field: &str, vars: &[f64], hessian: DMatrix<f64>) -> Result<Self> {
+        let n = DesignVars::N;
+        let bad = |what: &str, value: String, limit: &str| Error::InvalidInput {
+            field: format!("{field}.{what}"),
+            value,
+            limit: limit.into(),
+        };
+        if vars.len() != n {
+            return Err(bad(
+                "vars",
+                format!("{} values", vars.len()),
+                "15 design variables",
+            ));
+        }
+        check::finite_all(&format!("{field}.vars"), vars)?;
+        if hessian.shape() != (n, n) {
+            let (r, c) = hessian.shape();
+            return Err(bad("hessian", format!("{r} × {c}"), "15 × 15"));
+        }
+        check::finite_all(&format!("{field}.hessian"), hessian.as_slice())?;
+        let asym = (&hessian - hessian.transpose()).amax();
+        if asym > 1e-9 * hessian.amax() {
+            return Err(bad(
+                "hessian",
+                format!("asymmetric by {asym:e}"),
+                "symmetric",
+            ));
+        }
+        if hessian.clone().cholesky().is_none() {
+            return Err(bad(
+                "hessian",
+                "not positive definite".into(),
+                "positive definite",
+            ));
+        }
+        Ok(Self {
+            vars: DesignVars::from_slice(vars),
+            hessian,
+        })
+    }
+
+    /// The design variables.
+    pub fn vars(&self) -> &DesignVars {
+        &self.vars
+    }
+
+    /// The SQP's Hessian model (scaled variables).
+    pub fn hessian(&self) -> &DMatrix<f64> {
+        &self.hessian
+    }
 }
 
 fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
