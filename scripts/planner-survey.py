@@ -4,7 +4,8 @@
 The four benchmark cases (benches/planner.rs) and N regrasps drawn with a fixed seed: initial
 contact within x ±15 mm, y ±20 mm, heading 165-195°; a move of 2, 5, 10 or 15 mm in a random
 direction and a turn of up to ±8°. Each is planned by `slidegrasp plan --json` on one thread.
-Goals beyond γ_max are rejected by the planner's input check and counted as such.
+Goals beyond γ_max are rejected by the planner's input check and counted as such. The summary
+also counts how the plans' SQPs ended (converged, stalled, max-iterations).
 
     python3 scripts/planner-survey.py [--cases N] [--out results.json] [--compare old.json] [-v]
 
@@ -68,7 +69,12 @@ def main():
         row = {"case": i, "init": init, "goal": goal, "mu": mu or "default", "cpu_s": cpu}
         if run.returncode == 0:
             plan = json.loads(run.stdout)
-            row.update(t_total=plan["t_total"], iterations=plan["iterations"])
+            row.update(
+                t_total=plan["t_total"],
+                iterations=plan["iterations"],
+                refine_iterations=plan["refine_iterations"],
+                status=plan["status"],
+            )
             # the μ ± 5 % and normal-force ± 5 % forward checks that could not be integrated
             row["sensitivity_failed"] = [
                 k for k, v in plan["sensitivity"].items() if isinstance(v, dict) and "failed" in v
@@ -89,6 +95,12 @@ def main():
         f"{sum(len(r['sensitivity_failed']) for r in planned)} of {4 * len(planned)} "
         "sensitivity runs failed"
     )
+    # how the returned plans' SQPs ended: converged, stalled, or at the iteration cap (the
+    # refinement's, mostly: a feasible plan that was still improving)
+    statuses = {}
+    for r in planned:
+        statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    print("SQP status of the plans: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
     if args.out:
         with open(args.out, "w") as f:
             json.dump(results, f, indent=1)

@@ -18,8 +18,8 @@
 //!   the grasp plane, so γ peaks at an end).
 //!
 //! The paper states no objective. Ours ([`Objective`]): `time` minimises `T_total` plus a small
-//! joint-effort term `w Σ (q̈ᵢ/q̈ᵢ,max)² Δt`; `robust` minimises the slide time `T₂` (plus a
-//! twentieth of `T₁ + T₃` and the effort term): the relative displacement a friction error δμ
+//! joint-effort term `w Σ (q̈ᵢ/q̈ᵢ,max)² Δt`; `robust` minimises the slide time `T₂` (plus
+//! `(T₁ + T₃)/500` and the effort term): the relative displacement a friction error δμ
 //! causes grows like `δμ (Σf_N/m) T₂² / 2`, so a shorter, harder slide (Theorem 1's
 //! `a_f ≫ a_o`) is less sensitive.
 //!
