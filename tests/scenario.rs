@@ -261,8 +261,25 @@ fn repeatability_batch_summarises_ten_seeded_trials() {
                 && spread.q3 <= spread.max
         );
     }
-    // measured: 100 % within 2 mm / 2° (median 9.8 mm after the first try, 0.9 mm after the second)
+    // measured: 100 % within 2 mm / 2° (median 10.2 mm after the first try, 0.8 mm after the
+    // second)
     assert!(b.success_rate >= 0.9, "{}", b.success_rate);
+    // each trial's first plan starts warm from the nominal grasp's plan, a neighbour: its search
+    // takes fewer iterations than the nominal plan's own cold one (measured 9-26 against 61);
+    // the later ones, correcting different misses, plan cold
+    let nominal = slidegrasp::planning::plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
+    for r in &b.reports {
+        let first = &r.iterations[0];
+        assert!(first.warm, "{}", r.name);
+        assert!(
+            first.sqp_iterations[0] < nominal.iterations,
+            "{}: {:?} against {}",
+            r.name,
+            first.sqp_iterations,
+            nominal.iterations
+        );
+        assert!(r.iterations[1..].iter().all(|it| !it.warm), "{}", r.name);
+    }
     assert!(b.error_mm[1].unwrap().median < b.error_mm[0].unwrap().median);
     // the same seed gives the same batch
     let again = run_batch(&s).unwrap();

@@ -36,6 +36,10 @@ pub struct IterationRecord {
     pub estimate: Option<MuEstimate>,
     /// Phase durations of the plan (s).
     pub t: [f64; 3],
+    /// SQP iterations of the plan: the search's and the refinement's.
+    pub sqp_iterations: [usize; 2],
+    /// Whether the plan started warm from another plan ([`run_warm`]).
+    pub warm: bool,
     /// Planning time (ms).
     pub plan_ms: f64,
     /// Simulation time (ms).
@@ -174,9 +178,10 @@ fn run_from(
         }
         let req = s.plan_request(r_meas, mu);
         let t0 = Instant::now();
-        let planned = match first {
-            Some(w) if k == 1 => plan_warm(&req, w),
-            _ => plan(&req),
+        let warm = first.filter(|_| k == 1);
+        let planned = match warm {
+            Some(w) => plan_warm(&req, w),
+            None => plan(&req),
         };
         let p = match planned {
             Ok(p) => p,
@@ -235,6 +240,8 @@ fn run_from(
             mu_estimate: estimate.map(|e| e.mu).unwrap_or(mu),
             estimate,
             t: [p.vars.t1, p.vars.t2, p.vars.t3],
+            sqp_iterations: [p.iterations, p.refine_iterations],
+            warm: warm.is_some(),
             plan_ms,
             sim_ms: exec.sim_ms,
             estimate_ms,
