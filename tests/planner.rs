@@ -286,10 +286,38 @@ fn an_execution_that_re_sticks_mid_slide_integrates_and_is_continuous_in_mu() {
     // μ + 5 % sensitivity.
     use slidegrasp::dynamics::{ContactMode, HandTrajectory, IntegratorOptions, simulate};
     use slidegrasp::pinch::PinchGrasp;
+    use slidegrasp::planning::{DesignVars, SlideProfile, Trajectory};
     let req = request(REPOS.0, REPOS.1, 0.2);
-    let p = plan(&req).unwrap();
-    assert!(p.sensitivity.mu_plus.is_ok(), "{:?}", p.sensitivity.mu_plus);
-    let traj = p.trajectory();
+    assert!(plan(&req).unwrap().sensitivity.mu_plus.is_ok());
+    // that plan's design variables (clarabel's QPs; with the `quadprog` feature the planner
+    // lands elsewhere, where μ + 5 % does not re-stick), so the integrator is tested on the
+    // same hand motion in every build
+    const VARS: [f64; 15] = [
+        0.8329043324313162,
+        0.21253119177675242,
+        1.207659749728576,
+        0.876028285040738,
+        0.19592624628675767,
+        1.2175067641713395,
+        0.9953011583927075,
+        -0.41607294045338533,
+        -0.27371983774761666,
+        0.08070267532382701,
+        0.19214729834536212,
+        0.6831594496569819,
+        0.5157818905314302,
+        1.4368873601294352,
+        0.1650203610202108,
+    ];
+    let model = PinchGrasp::new(req.params).unwrap();
+    let slide_intervals = PlannerOptions::default().slide_intervals;
+    let profile = SlideProfile::new(&model, &req.r_init, &req.r_goal, slide_intervals).unwrap();
+    let traj = Trajectory::new(
+        &profile,
+        &req.r_init,
+        &req.r_goal,
+        DesignVars::from_slice(&VARS),
+    );
     let knots = traj.knots();
     let opts = IntegratorOptions {
         step: 5e-4,

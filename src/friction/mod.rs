@@ -34,5 +34,7 @@ mod wrench;
 
 pub use ellipsoid::EllipsoidLs;
 pub use grasp::{Contact, GraspLimitSurface, Utilization, UtilizationMethod};
+// the SQP's subproblems use clarabel unless the `quadprog` feature replaces it
+#[cfg(not(feature = "quadprog"))]
 pub(crate) use socp::{Accuracy, solve_conic};
 pub use wrench::{transform_wrench_to_body, wrench_map};

@@ -29,6 +29,7 @@
 mod cubic;
 mod guess;
 mod planner;
+mod qp;
 mod slide;
 pub mod sqp;
 mod trajectory;

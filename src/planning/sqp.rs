@@ -1,4 +1,5 @@
-//! A small SQP for smooth inequality-constrained problems, with clarabel solving the QPs.
+//! A small SQP for smooth inequality-constrained problems; clarabel solves the QPs (or, with
+//! the `quadprog` feature, a dense active-set method: [`super::qp`]).
 //!
 //! Problem: `min f(x)` s.t. `c(x) ≤ 0`, `lb ≤ x ≤ ub`, in scaled variables `z = x / scale`.
 //! Each iteration linearises (forward differences of [`Nlp::surrogate`], which may replace
@@ -21,11 +22,10 @@
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
+use super::qp::DenseQp;
 use crate::error::{Error, Result};
 
 /// An evaluation `x ↦ (f(x), c(x))` in physical units.
@@ -521,70 +521,38 @@ fn solve_qp(
     let elastic: Vec<usize> = (0..ma).filter(|&k| c[active[k]] > 0.0).collect();
     let me = elastic.len();
     let nv = n + me;
-    // P: upper triangle of blockdiag(B, 0)
-    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    // P = blockdiag(B, 0), symmetrized
+    let mut p = DMatrix::zeros(nv, nv);
     for j in 0..n {
-        for i in 0..=j {
-            let v = 0.5 * (b[(i, j)] + b[(j, i)]);
-            if v != 0.0 {
-                pi.push(i);
-                pj.push(j);
-                pv.push(v);
-            }
+        for i in 0..n {
+            p[(i, j)] = 0.5 * (b[(i, j)] + b[(j, i)]);
         }
     }
-    let p_mat = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
-    let mut q = g.iter().copied().collect::<Vec<_>>();
-    q.extend(std::iter::repeat_n(rho, me));
+    let mut q = DVector::zeros(nv);
+    q.rows_mut(0, n).copy_from(g);
+    q.rows_mut(n, me).fill(rho);
     // rows: Jp − t ≤ −c (ma, t only on the elastic ones), −t ≤ 0 (me), then per variable
     // p ≤ hi, −p ≤ −lo (2n)
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-    let mut rhs = Vec::with_capacity(ma + me + 2 * n);
+    let r0 = ma + me;
+    let mut a = DMatrix::zeros(r0 + 2 * n, nv);
+    let mut rhs = DVector::zeros(r0 + 2 * n);
     for (k, &j) in active.iter().enumerate() {
-        for i in 0..n {
-            let v = jac[(j, i)];
-            if v != 0.0 {
-                ai.push(k);
-                aj.push(i);
-                av.push(v);
-            }
-        }
-        rhs.push(-c[j]);
+        a.view_mut((k, 0), (1, n)).copy_from(&jac.row(j));
+        rhs[k] = -c[j];
     }
     for (e, &k) in elastic.iter().enumerate() {
-        ai.push(k);
-        aj.push(n + e);
-        av.push(-1.0);
-        ai.push(ma + e);
-        aj.push(n + e);
-        av.push(-1.0);
-        rhs.push(0.0);
+        a[(k, n + e)] = -1.0;
+        a[(ma + e, n + e)] = -1.0;
     }
-    let r0 = ma + me;
     for i in 0..n {
         let hi = radius.min(ub[i] - z[i]).max(0.0);
         let lo = (-radius).max(lb[i] - z[i]).min(0.0);
-        ai.push(r0 + 2 * i);
-        aj.push(i);
-        av.push(1.0);
-        rhs.push(hi);
-        ai.push(r0 + 2 * i + 1);
-        aj.push(i);
-        av.push(-1.0);
-        rhs.push(-lo);
+        a[(r0 + 2 * i, i)] = 1.0;
+        rhs[r0 + 2 * i] = hi;
+        a[(r0 + 2 * i + 1, i)] = -1.0;
+        rhs[r0 + 2 * i + 1] = -lo;
     }
-    let a_mat = CscMatrix::new_from_triplets(r0 + 2 * n, nv, ai, aj, av);
-    let cones = [SupportedConeT::NonnegativeConeT(r0 + 2 * n)];
-    // a subproblem's step is judged by the merit test, not by its own accuracy
-    let (x, z) = crate::friction::solve_conic(
-        &p_mat,
-        &q,
-        &a_mat,
-        &rhs,
-        &cones,
-        "clarabel (SQP subproblem)",
-        crate::friction::Accuracy::Subproblem,
-    )?;
+    let (x, z) = super::qp::solve(&DenseQp { p, q, a, b: rhs })?;
     Ok(QpSolution {
         step: DVector::from_iterator(n, x[..n].iter().copied()),
         multipliers: z[..ma].to_vec(),

@@ -1,0 +1,88 @@
+//! The SQP's subproblem solver: a dense convex QP
+//! `min ½ xᵀPx + qᵀx` s.t. `Ax ≤ b` (P symmetric positive semidefinite), with the
+//! multipliers `z ≥ 0` of its rows.
+//!
+//! By default clarabel solves it (its interior-point method, at the subproblem accuracy of
+//! [`crate::friction::Accuracy::Subproblem`]). With the cargo feature `quadprog`, the
+//! Goldfarb–Idnani dual active-set method of the `quadprog` crate does: a dense method for
+//! the SQP's 15 (+ elastic) variables and ~50 rows, each QP about 6× fewer instructions than
+//! clarabel's (README, "Speed"). That crate is GPL-2.0, so the feature is off by default: a
+//! build with it is a GPL-2.0 work. The method needs P strictly convex, so it solves with
+//! `P + εI`, `ε = 10⁻⁸ max(1, ‖q‖∞)` (the elastic slacks have no curvature of their own).
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::Result;
+
+/// A dense QP `min ½ xᵀPx + qᵀx` s.t. `Ax ≤ b`.
+pub(crate) struct DenseQp {
+    /// `P` (symmetric; only its upper triangle is read by clarabel).
+    pub p: DMatrix<f64>,
+    /// `q`.
+    pub q: DVector<f64>,
+    /// `A`, one row per constraint.
+    pub a: DMatrix<f64>,
+    /// `b`.
+    pub b: DVector<f64>,
+}
+
+/// The solution `x` and the rows' multipliers `z`.
+#[cfg(not(feature = "quadprog"))]
+pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::SupportedConeT;
+    let nv = qp.q.len();
+    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    for j in 0..nv {
+        for i in 0..=j {
+            let v = qp.p[(i, j)];
+            if v != 0.0 {
+                pi.push(i);
+                pj.push(j);
+                pv.push(v);
+            }
+        }
+    }
+    let p = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
+    let rows = qp.b.len();
+    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..rows {
+        for j in 0..nv {
+            let v = qp.a[(i, j)];
+            if v != 0.0 {
+                ai.push(i);
+                aj.push(j);
+                av.push(v);
+            }
+        }
+    }
+    let a = CscMatrix::new_from_triplets(rows, nv, ai, aj, av);
+    // a subproblem's step is judged by the SQP's merit test, not by its own accuracy
+    crate::friction::solve_conic(
+        &p,
+        qp.q.as_slice(),
+        &a,
+        qp.b.as_slice(),
+        &[SupportedConeT::NonnegativeConeT(rows)],
+        "clarabel (SQP subproblem)",
+        crate::friction::Accuracy::Subproblem,
+    )
+}
+
+/// The solution `x` and the rows' multipliers `z`.
+#[cfg(feature = "quadprog")]
+pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
+    let nv = qp.q.len();
+    let eps = 1e-8 * qp.q.amax().max(1.0);
+    // row-major, which for the symmetric P is its column-major storage
+    let mut p: Vec<f64> = (&qp.p + DMatrix::identity(nv, nv) * eps)
+        .as_slice()
+        .to_vec();
+    let a: Vec<f64> = qp.a.transpose().as_slice().to_vec();
+    let sol = quadprog::solve_qp(&mut p, qp.q.as_slice(), &a, qp.b.as_slice(), 0, false).map_err(
+        |e| crate::error::Error::SolverFailed {
+            solver: "quadprog (SQP subproblem)",
+            status: e.to_string(),
+        },
+    )?;
+    Ok((sol.sol, sol.lagr))
+}
