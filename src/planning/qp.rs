@@ -25,44 +25,34 @@ pub(crate) struct DenseQp {
     pub b: DVector<f64>,
 }
 
+/// The nonzeros of `m` (of its upper triangle if `upper`) in compressed-column form.
+#[cfg(not(feature = "quadprog"))]
+fn csc(m: &DMatrix<f64>, upper: bool) -> clarabel::algebra::CscMatrix<f64> {
+    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            if (!upper || i <= j) && m[(i, j)] != 0.0 {
+                rows.push(i);
+                cols.push(j);
+                vals.push(m[(i, j)]);
+            }
+        }
+    }
+    clarabel::algebra::CscMatrix::new_from_triplets(m.nrows(), m.ncols(), rows, cols, vals)
+}
+
 /// The solution `x` and the rows' multipliers `z`.
 #[cfg(not(feature = "quadprog"))]
 pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::SupportedConeT;
-    let nv = qp.q.len();
-    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-    for j in 0..nv {
-        for i in 0..=j {
-            let v = qp.p[(i, j)];
-            if v != 0.0 {
-                pi.push(i);
-                pj.push(j);
-                pv.push(v);
-            }
-        }
-    }
-    let p = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
-    let rows = qp.b.len();
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..rows {
-        for j in 0..nv {
-            let v = qp.a[(i, j)];
-            if v != 0.0 {
-                ai.push(i);
-                aj.push(j);
-                av.push(v);
-            }
-        }
-    }
-    let a = CscMatrix::new_from_triplets(rows, nv, ai, aj, av);
     // a subproblem's step is judged by the SQP's merit test, not by its own accuracy
     crate::friction::solve_conic(
-        &p,
+        &csc(&qp.p, true),
         qp.q.as_slice(),
-        &a,
+        &csc(&qp.a, false),
         qp.b.as_slice(),
-        &[SupportedConeT::NonnegativeConeT(rows)],
+        &[clarabel::solver::SupportedConeT::NonnegativeConeT(
+            qp.b.len(),
+        )],
         "clarabel (SQP subproblem)",
         crate::friction::Accuracy::Subproblem,
     )
