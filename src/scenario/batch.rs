@@ -5,9 +5,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::config::Scenario;
-use super::runner::{ScenarioReport, run, run_warm};
+use super::runner::{IterationRecord, LoopObserver, ScenarioReport, run_warm};
 use crate::error::Result;
-use crate::planning::plan;
+use crate::planning::{Plan, WarmStart, plan};
+use crate::simulation::ExecutionReport;
 
 /// Median, quartiles and extremes of a sample (Fig. 18/19's boxes and whiskers).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -67,9 +68,36 @@ pub struct BatchReport {
     pub reports: Vec<ScenarioReport>,
 }
 
-/// Runs `scenario.batch.trials` loops in parallel, trial i from the initial grasp moved
-/// uniformly within the spreads by a generator seeded with `seed + i`, its first plan warm
-/// from the nominal grasp's ([`run_warm`]).
+/// Trial `i`: the initial grasp moved uniformly within the spreads by a generator seeded with
+/// `seed + i`.
+fn trial(scenario: &Scenario, i: usize) -> Scenario {
+    let b = scenario.batch;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(scenario.seed.wrapping_add(i as u64));
+    let d = 1e-3 * b.spread_mm;
+    let jitter = Vector3::new(
+        rng.random_range(-d..=d),
+        rng.random_range(-d..=d),
+        rng.random_range(-b.spread_deg..=b.spread_deg).to_radians(),
+    );
+    let mut s = scenario.clone();
+    s.initial += jitter;
+    s.seed = scenario.seed.wrapping_add(1000 + i as u64);
+    s.name = format!("{}#{i}", scenario.name);
+    s
+}
+
+/// Collects a loop's plans as warm starts.
+struct Plans(Vec<WarmStart>);
+
+impl LoopObserver for Plans {
+    fn iteration(&mut self, _record: &IterationRecord, plan: &Plan, _execution: &ExecutionReport) {
+        self.0.push(plan.warm_start());
+    }
+}
+
+/// Runs `scenario.batch.trials` loops ([`trial`]): trial 0 first, then the others in
+/// parallel; each trial's first plan warm from the nominal grasp's plan, and the others'
+/// later plans warm from trial 0's of the same iteration ([`run_warm`]).
 pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
     let b = scenario.batch;
     let progress = indicatif::ProgressBar::new(b.trials as u64);
@@ -78,52 +106,48 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     progress.set_message(scenario.name.clone());
-    // the trials' first plans start warm from the plan of the nominal initial grasp (their
-    // neighbour); if it has none, they plan cold
+    // Every trial's first plan starts warm from the nominal grasp's plan (their common
+    // neighbour), if it has one. Trial 0 runs first; the others start each later iteration's
+    // plan warm from trial 0's plan of that iteration (nearby grasps, similar misses).
     let nominal = plan(&scenario.plan_request(scenario.initial, scenario.mu_plan))
         .ok()
         .map(|p| p.warm_start());
-    let reports: Vec<ScenarioReport> = (0..b.trials)
-        .into_par_iter()
-        .map(|i| {
-            let mut rng = rand::rngs::StdRng::seed_from_u64(scenario.seed.wrapping_add(i as u64));
-            let d = 1e-3 * b.spread_mm;
-            let jitter = Vector3::new(
-                rng.random_range(-d..=d),
-                rng.random_range(-d..=d),
-                rng.random_range(-b.spread_deg..=b.spread_deg).to_radians(),
-            );
-            let mut s = scenario.clone();
-            s.initial += jitter;
-            s.seed = scenario.seed.wrapping_add(1000 + i as u64);
-            s.name = format!("{}#{i}", scenario.name);
-            let r = match &nominal {
-                Some(w) => run_warm(&s, &mut (), w),
-                None => run(&s, &mut ()),
-            };
-            progress.inc(1);
-            r
-        })
-        .collect::<Result<_>>()?;
+    let mut seen = Plans(Vec::new());
+    let trial0 = run_warm(&trial(scenario, 0), &mut seen, nominal.as_slice())?;
+    progress.inc(1);
+    let mut starts = seen.0;
+    if let (Some(n), Some(first)) = (nominal, starts.first_mut()) {
+        *first = n;
+    }
+    let mut reports = vec![trial0];
+    reports.extend(
+        (1..b.trials)
+            .into_par_iter()
+            .map(|i| {
+                let r = run_warm(&trial(scenario, i), &mut (), &starts);
+                progress.inc(1);
+                r
+            })
+            .collect::<Result<Vec<_>>>()?,
+    );
     progress.finish_and_clear();
     let max_it = reports
         .iter()
         .map(|r| r.iterations.len())
         .max()
         .unwrap_or(0);
-    let per_iteration =
-        |f: &dyn Fn(&super::runner::IterationRecord) -> f64| -> Vec<Option<Spread>> {
-            (0..max_it)
-                .map(|k| {
-                    Spread::of(
-                        &reports
-                            .iter()
-                            .filter_map(|r| r.iterations.get(k).map(f))
-                            .collect::<Vec<_>>(),
-                    )
-                })
-                .collect()
-        };
+    let per_iteration = |f: &dyn Fn(&IterationRecord) -> f64| -> Vec<Option<Spread>> {
+        (0..max_it)
+            .map(|k| {
+                Spread::of(
+                    &reports
+                        .iter()
+                        .filter_map(|r| r.iterations.get(k).map(f))
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .collect()
+    };
     Ok(BatchReport {
         trials: b.trials,
         success_rate: reports.iter().filter(|r| r.success).count() as f64 / b.trials as f64,

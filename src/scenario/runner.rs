@@ -123,23 +123,24 @@ fn error(r: &Vector3<f64>, goal: &Vector3<f64>) -> [f64; 2] {
 /// Runs the loop: measure → plan → execute → measure (→ estimate μ) until within tolerance,
 /// out of iterations, or infeasible at the estimated μ.
 pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioReport> {
-    run_from(s, observer, None)
+    run_from(s, observer, &[])
 }
 
-/// [`run`] with the first plan warm-started from `first` (a plan of a nearby initial grasp:
-/// [`plan_warm`]); the later iterations plan cold, since each corrects a different miss.
+/// [`run`] with iteration k's plan warm-started from `starts[k − 1]` (a plan of a nearby
+/// request, e.g. another trial's iteration k: [`plan_warm`]); iterations beyond `starts` plan
+/// cold.
 pub fn run_warm(
     s: &Scenario,
     observer: &mut dyn LoopObserver,
-    first: &WarmStart,
+    starts: &[WarmStart],
 ) -> Result<ScenarioReport> {
-    run_from(s, observer, Some(first))
+    run_from(s, observer, starts)
 }
 
 fn run_from(
     s: &Scenario,
     observer: &mut dyn LoopObserver,
-    first: Option<&WarmStart>,
+    starts: &[WarmStart],
 ) -> Result<ScenarioReport> {
     let world = TestbedParams {
         pinch: s.pinch,
@@ -178,7 +179,7 @@ fn run_from(
         }
         let req = s.plan_request(r_meas, mu);
         let t0 = Instant::now();
-        let warm = first.filter(|_| k == 1);
+        let warm = starts.get(k - 1);
         let planned = match warm {
             Some(w) => plan_warm(&req, w),
             None => plan(&req),
