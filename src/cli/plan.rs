@@ -231,6 +231,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         write_csv(&p, path, args.force)?;
     }
     let s = &p.sensitivity;
+    let warm_out = p.warm_start();
     let json = json!({
         "status": p.status,
         "objective": args.objective,
@@ -260,8 +261,8 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         "max_mu": max_mu,
         "vars": p.vars.to_vec(),
         "warm_start": {
-            "vars": p.warm_start().vars().to_vec(),
-            "hessian": p.warm_start().hessian().row_iter()
+            "vars": warm_out.vars().to_vec(),
+            "hessian": warm_out.hessian().row_iter()
                 .map(|r| r.iter().copied().collect::<Vec<f64>>())
                 .collect::<Vec<_>>(),
         },

@@ -116,8 +116,10 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
     let trial0 = run_warm(&trial(scenario, 0), &mut seen, nominal.as_slice())?;
     progress.inc(1);
     let mut starts = seen.0;
-    if let (Some(n), Some(first)) = (nominal, starts.first_mut()) {
-        *first = n;
+    match (nominal, starts.first_mut()) {
+        (Some(n), Some(first)) => *first = n,
+        (Some(n), None) => starts.push(n),
+        (None, _) => {}
     }
     let mut reports = vec![trial0];
     reports.extend(

@@ -123,21 +123,13 @@ fn error(r: &Vector3<f64>, goal: &Vector3<f64>) -> [f64; 2] {
 /// Runs the loop: measure → plan → execute → measure (→ estimate μ) until within tolerance,
 /// out of iterations, or infeasible at the estimated μ.
 pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioReport> {
-    run_from(s, observer, &[])
+    run_warm(s, observer, &[])
 }
 
 /// [`run`] with iteration k's plan warm-started from `starts[k − 1]` (a plan of a nearby
 /// request, e.g. another trial's iteration k: [`plan_warm`]); iterations beyond `starts` plan
 /// cold.
 pub fn run_warm(
-    s: &Scenario,
-    observer: &mut dyn LoopObserver,
-    starts: &[WarmStart],
-) -> Result<ScenarioReport> {
-    run_from(s, observer, starts)
-}
-
-fn run_from(
     s: &Scenario,
     observer: &mut dyn LoopObserver,
     starts: &[WarmStart],
