@@ -328,8 +328,8 @@ fn plan_warm_from_an_earlier_plans_json_and_bad_warm_files() {
         f(&mut w);
         w.to_string()
     };
-    let mut not_pd = with(&|_| {});
-    not_pd = not_pd.replacen("\"hessian\":[[", "\"hessian\":[[-", 1);
+    // H₀₀ < 0: symmetric still, not positive definite
+    let not_pd = with(&|w| w["warm_start"]["hessian"][0][0] = serde_json::json!(-1.0));
     for (name, text, expect) in [
         ("missing.json", None, "No such file"),
         (

@@ -63,16 +63,20 @@ pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
 pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
     let nv = qp.q.len();
     let eps = 1e-8 * qp.q.amax().max(1.0);
-    // row-major, which for the symmetric P is its column-major storage
-    let mut p: Vec<f64> = (&qp.p + DMatrix::identity(nv, nv) * eps)
-        .as_slice()
-        .to_vec();
-    let a: Vec<f64> = qp.a.transpose().as_slice().to_vec();
-    let sol = quadprog::solve_qp(&mut p, qp.q.as_slice(), &a, qp.b.as_slice(), 0, false).map_err(
-        |e| crate::error::Error::SolverFailed {
-            solver: "quadprog (SQP subproblem)",
-            status: e.to_string(),
-        },
-    )?;
+    // row-major: the symmetric P's column-major storage is its own, and Aᵀ's is A's
+    let mut p = &qp.p + DMatrix::identity(nv, nv) * eps;
+    let a = qp.a.transpose();
+    let sol = quadprog::solve_qp(
+        p.as_mut_slice(),
+        qp.q.as_slice(),
+        a.as_slice(),
+        qp.b.as_slice(),
+        0,
+        false,
+    )
+    .map_err(|e| crate::error::Error::SolverFailed {
+        solver: "quadprog (SQP subproblem)",
+        status: e.to_string(),
+    })?;
     Ok((sol.sol, sol.lagr))
 }

@@ -5,8 +5,8 @@ use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
 use super::model::{KEYFRAME_Q, TestbedParams};
-use super::testbed::Testbed;
-use crate::error::{Error, Result, check};
+use super::testbed::{Testbed, mj_err};
+use crate::error::{Result, check};
 use crate::friction::{Contact, GraspLimitSurface};
 use crate::pinch::{Finger, PinchParams, limit_surface_local};
 
@@ -118,12 +118,10 @@ pub fn identify_limit_surface(params: &TestbedParams, gamma: f64) -> Result<Vec<
         }
         // a probe MuJoCo declared unstable (it reset the state) measured nothing
         if let Some(w) = tb.instability() {
-            return Err(Error::SolverFailed {
-                solver: "MuJoCo",
-                status: format!(
-                    "limit-surface probe '{kind}': unstable ({w}); MuJoCo reset its state"
-                ),
-            });
+            return Err(mj_err(
+                &format!("limit-surface probe '{kind}'"),
+                format!("unstable ({w}); MuJoCo reset its state"),
+            ));
         }
         // friction on the plate balances the servo force; move the moment to the pad centre
         let f_cm = -sum / n_average as f64;

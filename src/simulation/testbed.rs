@@ -26,7 +26,7 @@ pub struct Testbed {
     full_m: Vec<f64>,
 }
 
-fn mj_err(what: &str, e: impl std::fmt::Display) -> Error {
+pub(super) fn mj_err(what: &str, e: impl std::fmt::Display) -> Error {
     Error::SolverFailed {
         solver: "MuJoCo",
         status: format!("{what}: {e}"),
