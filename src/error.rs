@@ -26,7 +26,8 @@ pub enum Error {
     },
     /// The planner found no motion within the limits.
     #[error(
-        "no feasible plan: {binding} is violated by {violation:.4} (normalized; 0 = at its limit)"
+        "no feasible plan: {binding} is violated by {} (normalized; 0 = at its limit)",
+        check::show(*violation, Some(4))
     )]
     Infeasible {
         /// The constraint that binds, named with its phase, time and limit.
@@ -66,17 +67,29 @@ pub type Result<T> = std::result::Result<T, Error>;
 pub mod check {
     use super::{Error, Result};
 
-    fn invalid(field: &str, value: f64, limit: &str) -> Error {
-        // far from 1 in exponent form: 1e300 printed in full is 301 digits
+    /// `value` for a message, to `decimals` places (all of them if `None`), or in exponent
+    /// form far from 1: 1e300 printed in full is 301 digits.
+    pub fn show(value: f64, decimals: Option<usize>) -> String {
         let a = value.abs();
-        let value = if a != 0.0 && a.is_finite() && !(1e-5..1e7).contains(&a) {
-            format!("{value:e}")
-        } else {
-            format!("{value}")
-        };
+        let exponent = a != 0.0 && a.is_finite() && !(1e-5..1e7).contains(&a);
+        match (exponent, decimals) {
+            (true, Some(d)) => format!("{value:.d$e}"),
+            (true, None) => format!("{value:e}"),
+            (false, Some(d)) => format!("{value:.d$}"),
+            (false, None) => format!("{value}"),
+        }
+    }
+
+    /// `values` as `[a, b, …]`, each by [`show`].
+    pub fn show_all(values: &[f64], decimals: Option<usize>) -> String {
+        let shown: Vec<String> = values.iter().map(|&v| show(v, decimals)).collect();
+        format!("[{}]", shown.join(", "))
+    }
+
+    fn invalid(field: &str, value: f64, limit: &str) -> Error {
         Error::InvalidInput {
             field: field.to_string(),
-            value,
+            value: show(value, None),
             limit: limit.to_string(),
         }
     }

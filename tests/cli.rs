@@ -386,6 +386,14 @@ fn plan_bad_input_and_infeasible_goals() {
     let (code, _, err) = run(&["plan", "--init", "0,0,180", "--goal", "0.05,0,180"]);
     assert_eq!(code, 2);
     assert!(err.contains("goal") && err.contains("gamma_max"), "{err}");
+    // a value far from 1 is printed in exponent form (1e300 to four places used to be 306
+    // characters long)
+    let (code, _, err) = run(&["plan", "--init", "1e300,0,180", "--goal", "0,0,180"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("[1.0000e300, 0.0000] m (gamma = 1.0000e300 m)") && err.len() < 200,
+        "{err}"
+    );
     let (code, _, err) = run(&[
         "plan",
         "--init",

@@ -80,7 +80,7 @@ impl ArmConfig {
         if self.singular_sin >= 1.0 {
             return Err(Error::InvalidInput {
                 field: "arm.singular_sin".into(),
-                value: format!("{}", self.singular_sin),
+                value: check::show(self.singular_sin, None),
                 limit: "< 1".into(),
             });
         }

@@ -3,7 +3,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::config::{ArmConfig, Elbow};
 use crate::dynamics::HandState;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check};
 
 /// Joint positions, velocities and accelerations.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,7 +93,7 @@ impl Planar3R {
     /// Analytic IK on the configured elbow branch. Errors when the wrist is out of reach or
     /// the pose is singular.
     pub fn inverse(&self, x: &Vector3<f64>) -> Result<Vector3<f64>> {
-        crate::error::check::finite_all("hand pose", x.as_slice())?;
+        check::finite_all("hand pose", x.as_slice())?;
         let [l1, l2, l3] = self.cfg.links;
         let [bx, by, bt] = self.cfg.base;
         let a3 = x.z - self.cfg.tool_angle;
@@ -104,10 +104,10 @@ impl Planar3R {
         if !(-1.0..=1.0).contains(&c2) {
             return Err(Error::InvalidInput {
                 field: "hand pose".into(),
-                value: format!("[{:.4}, {:.4}, {:.4}]", x.x, x.y, x.z),
+                value: check::show_all(x.as_slice(), Some(4)),
                 limit: format!(
-                    "reachable: wrist distance {:.4} m within [{:.4}, {:.4}] m",
-                    d2.sqrt(),
+                    "reachable: wrist distance {} m within [{:.4}, {:.4}] m",
+                    check::show(d2.sqrt(), Some(4)),
                     (l1 - l2).abs(),
                     l1 + l2
                 ),
@@ -117,7 +117,7 @@ impl Planar3R {
         if s2_mag < self.cfg.singular_sin {
             return Err(Error::InvalidInput {
                 field: "hand pose".into(),
-                value: format!("[{:.4}, {:.4}, {:.4}]", x.x, x.y, x.z),
+                value: check::show_all(x.as_slice(), Some(4)),
                 limit: format!(
                     "non-singular: |sin q2| = {s2_mag:.2e} below {:.1e}",
                     self.cfg.singular_sin

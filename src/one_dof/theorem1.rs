@@ -7,7 +7,7 @@ fn check_eps(eps: f64) -> Result<f64> {
     if eps >= 2.0 / 3.0 {
         return Err(Error::InvalidInput {
             field: "epsilon".into(),
-            value: format!("{eps}"),
+            value: check::show(eps, None),
             limit: "< 2/3 (Theorem 1)".into(),
         });
     }
@@ -27,7 +27,7 @@ fn check_a(eps: f64, a_o: f64, a: f64) -> Result<()> {
     if !(a > lo && a < hi) {
         return Err(Error::InvalidInput {
             field: "a".into(),
-            value: format!("{a}"),
+            value: check::show(a, None),
             limit: format!("in ({lo}, {hi}) for epsilon = {eps} (Theorem 1)"),
         });
     }
@@ -48,7 +48,7 @@ pub fn a_f_min(eps: f64, a_o: f64, a: f64, rho: f64) -> Result<f64> {
     if !(rho > rmin && rho < 1.0) {
         return Err(Error::InvalidInput {
             field: "rho".into(),
-            value: format!("{rho}"),
+            value: check::show(rho, None),
             limit: format!("in (rho_min = {rmin}, 1)"),
         });
     }

@@ -71,7 +71,7 @@ impl PinchParams {
         if self.alpha.abs() >= std::f64::consts::FRAC_PI_2 {
             return Err(Error::InvalidInput {
                 field: "alpha".into(),
-                value: format!("{}", self.alpha),
+                value: check::show(self.alpha, None),
                 limit: "|alpha| < pi/2 rad (the plate must lie on the bottom finger)".into(),
             });
         }
@@ -85,14 +85,14 @@ impl PinchParams {
         if self.s >= 0.0 {
             return Err(Error::InvalidInput {
                 field: "s".into(),
-                value: format!("{}", self.s),
+                value: check::show(self.s, None),
                 limit: "< 0 N (the spring presses finger 1 onto the plate)".into(),
             });
         }
         if self.f_n2() <= 0.0 {
             return Err(Error::InvalidInput {
                 field: "s".into(),
-                value: format!("{}", self.s),
+                value: check::show(self.s, None),
                 limit: format!(
                     "a load with f_N2 = -(f_g + L_S S/L) > 0; it gives {} N",
                     self.f_n2()

@@ -799,7 +799,7 @@ fn validate(req: &PlanRequest) -> Result<()> {
     if o.margin >= 1.0 {
         return Err(Error::InvalidInput {
             field: "margin".into(),
-            value: format!("{}", o.margin),
+            value: check::show(o.margin, None),
             limit: "< 1".into(),
         });
     }
@@ -813,11 +813,15 @@ fn validate(req: &PlanRequest) -> Result<()> {
         });
     }
     for (name, r) in [("init", &req.r_init), ("goal", &req.r_goal)] {
-        let gamma = r.xy().norm();
+        let gamma = r.x.hypot(r.y);
         if gamma > req.params.gamma_max() {
             return Err(Error::InvalidInput {
                 field: name.into(),
-                value: format!("[{:.4}, {:.4}] m (gamma = {gamma:.4} m)", r.x, r.y),
+                value: format!(
+                    "{} m (gamma = {} m)",
+                    check::show_all(&[r.x, r.y], Some(4)),
+                    check::show(gamma, Some(4))
+                ),
                 limit: format!(
                     "gamma <= gamma_max = {:.4} m (eq. 38): beyond it the plate falls out of the pinch",
                     req.params.gamma_max()

@@ -303,7 +303,7 @@ pub struct Scenario {
 fn key_err(key: &str, value: f64, limit: &str) -> Error {
     Error::InvalidInput {
         field: key.into(),
-        value: format!("{value}"),
+        value: check::show(value, None),
         limit: limit.into(),
     }
 }
@@ -436,7 +436,7 @@ impl Scenario {
             if g > gmax {
                 return Err(Error::InvalidInput {
                     field: key.into(),
-                    value: format!("{p:?} (gamma = {g:.4} m)"),
+                    value: format!("{p:?} (gamma = {} m)", check::show(g, Some(4))),
                     limit: format!("gamma <= gamma_max = {gmax:.4} m (eq. 38)"),
                 });
             }

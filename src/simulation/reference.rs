@@ -2,7 +2,7 @@
 use nalgebra::Vector3;
 
 use crate::arm::{ArmConfig, JOINT_NAMES};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check};
 use crate::planning::{Phase, Plan};
 
 /// One reference sample.
@@ -61,7 +61,7 @@ impl JointReference {
         let bad =
             |p: &RefPoint, name: &str, what: &str, v: f64, limit: String| Error::InvalidInput {
                 field: format!("reference {name} {what} at t = {:.4} s", p.t),
-                value: format!("{v}"),
+                value: check::show(v, None),
                 limit,
             };
         for (k, p) in self.points.iter().enumerate() {
