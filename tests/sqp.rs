@@ -3,7 +3,9 @@
 //! feasible run stops as stalled exactly when its progress falls below the stall tolerance,
 //! and the Maratos example (a curved active constraint) converges with monotone and
 //! nonmonotone acceptance alike; a Hessian model carried over from a solved problem reaches
-//! the same optimum in fewer iterations (one of the wrong size is an error).
+//! the same optimum in fewer iterations (one of the wrong size is an error); a problem without
+//! a feasible point ends infeasible at its least violation, sooner once the violation stays
+//! flat.
 use slidegrasp::Result;
 use slidegrasp::planning::sqp::{self, Nlp, SqpOptions, SqpStatus};
 
@@ -139,6 +141,49 @@ fn the_maratos_example_converges_to_its_optimum_monotone_or_not() {
             );
         }
     }
+}
+
+/// `min −x₁` s.t. `1 + (x₀ − 1)² ≤ 0`: no feasible point; the violation is least, 1, on the
+/// line x₀ = 1, along which the objective falls without end (the planner's stuck starts:
+/// the least violation reached, the objective still moving).
+struct Unreachable;
+
+impl Nlp for Unreachable {
+    fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)> {
+        Ok((-x[1], vec![1.0 + (x[0] - 1.0).powi(2)]))
+    }
+}
+
+#[test]
+fn a_start_stuck_at_its_least_violation_is_abandoned_once_the_violation_stays_flat() {
+    let run = |abandon_stall: usize| {
+        sqp::solve(
+            &Unreachable,
+            &[-1.5, 0.0],
+            &[-2.0, -1e4],
+            &[2.0, 1e4],
+            &[1.0, 1.0],
+            &SqpOptions {
+                abandon_stall,
+                ..SqpOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let quick = run(10);
+    let slow = run(0);
+    for rep in [&quick, &slow] {
+        assert_eq!(rep.status, SqpStatus::Infeasible, "{rep:?}");
+        // it ends at the least violation, the binding row named
+        assert!((rep.max_violation - 1.0).abs() < 1e-3, "{rep:?}");
+        assert!((rep.x[0] - 1.0).abs() < 0.03, "{rep:?}");
+        assert_eq!(rep.binding, 0);
+    }
+    // the flat violation ends the run ten iterations after it settled (to 1 %: |x₀ − 1| <
+    // 0.1), not at the `abandon_after` limit
+    let limit = SqpOptions::default().abandon_after;
+    assert_eq!(slow.iterations, limit + 1, "{slow:?}");
+    assert!(quick.iterations <= 25, "{quick:?}");
 }
 
 /// `min 100(x₀ − 1)² + (x₁ − 2)²`: curvatures 200 and 2, which a Hessian model started at `I`

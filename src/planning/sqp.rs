@@ -67,6 +67,10 @@ pub struct SqpOptions {
     pub abandon_after: usize,
     /// See `abandon_after`.
     pub abandon_violation: f64,
+    /// Give up as infeasible sooner, once the violation is above `abandon_violation` and has
+    /// stayed within 1 % of one value for this many iterations (0: never): a start stuck at
+    /// a local minimum of the violation.
+    pub abandon_stall: usize,
     /// Stop, [`SqpStatus::Stalled`], once a feasible point is known and the objective has
     /// fallen by at most this fraction over the last ten accepted steps (0: never). The
     /// iterates ride the active constraints at about the feasibility tolerance, so the count
@@ -98,6 +102,7 @@ impl Default for SqpOptions {
             initial_radius: 0.25,
             abandon_after: 40,
             abandon_violation: 0.05,
+            abandon_stall: 10,
             stall_tol: 2e-3,
             nonmonotone: 3,
         }
@@ -277,9 +282,21 @@ pub fn solve_warm(
         Ok((g, jac))
     };
     let (mut g, mut jac) = derivs(&cur)?;
+    // the violation at the last `abandon_stall` + 1 iterations, oldest first
+    let mut window: VecDeque<f64> = VecDeque::with_capacity(opts.abandon_stall + 2);
     while iterations < opts.max_iterations {
         iterations += 1;
-        if iterations > opts.abandon_after && violation(&cur.c) > opts.abandon_violation {
+        let viol = violation(&cur.c);
+        window.push_back(viol);
+        if window.len() > opts.abandon_stall + 1 {
+            window.pop_front();
+        }
+        // the violation within 1 % of one value over the last `abandon_stall` iterations
+        let stalled = opts.abandon_stall > 0
+            && window.len() == opts.abandon_stall + 1
+            && window.iter().fold(0.0f64, |a, &v| a.max(v))
+                <= 1.01 * window.iter().fold(f64::INFINITY, |a, &v| a.min(v));
+        if viol > opts.abandon_violation && (iterations > opts.abandon_after || stalled) {
             status = SqpStatus::Infeasible;
             break;
         }
