@@ -7,11 +7,14 @@ direction and a turn of up to ±8°. Each is planned by `slidegrasp plan --json`
 Goals beyond γ_max are rejected by the planner's input check and counted as such. The summary
 also counts how the plans' SQPs ended (converged, stalled, max-iterations).
 
-    python3 scripts/planner-survey.py [--cases N] [--out results.json] [--compare old.json] [-v]
+    python3 scripts/planner-survey.py [--cases N] [--out results.json] [--compare old.json]
+                                      [--instructions] [-v]
 
 `--compare` reads an earlier `--out` and reports, over the regrasps both runs planned, the median
 ratio of plan lengths (this run / that run) and the cases only one of them planned. Timing
 figures are CPU seconds of the child processes on a shared machine: read them as rough.
+`--instructions` runs each plan under `valgrind --tool=callgrind` (deterministic instruction
+counts, ~30× slower) and prints the totals of the plans and of the infeasibility verdicts.
 """
 import argparse
 import json
@@ -51,6 +54,7 @@ def main():
     ap.add_argument("--cases", type=int, default=60)
     ap.add_argument("--out")
     ap.add_argument("--compare")
+    ap.add_argument("--instructions", action="store_true")
     ap.add_argument("-v", action="store_true")
     args = ap.parse_args()
     if not os.path.exists(BINARY):
@@ -60,6 +64,8 @@ def main():
     for i, (init, goal, mu) in enumerate(cases(args.cases)):
         cmd = [BINARY, "plan", "--init", init, "--goal", goal, "--json"]
         cmd += ["--mu", mu] if mu else []
+        if args.instructions:
+            cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null"] + cmd
         before = os.times()
         run = subprocess.run(cmd, capture_output=True, text=True, env=env)
         after = os.times()
@@ -67,6 +73,9 @@ def main():
             before.children_user + before.children_system
         )
         row = {"case": i, "init": init, "goal": goal, "mu": mu or "default", "cpu_s": cpu}
+        if args.instructions:
+            refs = [l for l in run.stderr.splitlines() if "I   refs:" in l]
+            row["instructions"] = int(refs[-1].split()[-1].replace(",", ""))
         if run.returncode == 0:
             plan = json.loads(run.stdout)
             row.update(
@@ -80,6 +89,7 @@ def main():
                 k for k, v in plan["sensitivity"].items() if isinstance(v, dict) and "failed" in v
             ]
         else:
+            row["returncode"] = run.returncode
             err = [l for l in run.stderr.splitlines() if l.startswith("error")]
             row["error"] = err[0] if err else run.stderr.strip()[-200:]
         results.append(row)
@@ -101,6 +111,13 @@ def main():
     for r in planned:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
     print("SQP status of the plans: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
+    if args.instructions:
+        verdicts = [r for r in results if r.get("returncode") == 1]
+        print(
+            f"instructions: the {len(planned)} plans "
+            f"{sum(r['instructions'] for r in planned) / 1e9:.2f} G, the {len(verdicts)} "
+            f"infeasibility verdicts {sum(r['instructions'] for r in verdicts) / 1e9:.2f} G"
+        )
     if args.out:
         with open(args.out, "w") as f:
             json.dump(results, f, indent=1)
