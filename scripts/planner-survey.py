@@ -14,7 +14,8 @@ also counts how the plans' SQPs ended (converged, stalled, max-iterations).
 ratio of plan lengths (this run / that run) and the cases only one of them planned. Timing
 figures are CPU seconds of the child processes on a shared machine: read them as rough.
 `--instructions` runs each plan under `valgrind --tool=callgrind` (deterministic instruction
-counts, ~30× slower) and prints the totals of the plans and of the infeasibility verdicts.
+counts, ~30× slower; needs valgrind) and prints the totals of the plans and of the infeasibility
+verdicts.
 """
 import argparse
 import json
