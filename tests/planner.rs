@@ -219,17 +219,21 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
         }
         other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
     }
-    // μ = 1.5: sized from its friction, every start asks the arm for joint accelerations far
-    // beyond Table I, and the verdict still names a constraint (it used to be "planner
-    // failed: no initial guess could be evaluated" once every search broke down)
-    match plan(&request(ROTATION.0, ROTATION.1, 1.5)) {
-        Err(Error::Infeasible { binding, violation }) => {
-            assert!(
-                violation > 1.0 && binding.contains("WAM joint"),
-                "{binding}"
-            )
-        }
-        other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
+    // μ = 1.5 and 5: the starts are sized from the friction but kept within the arm's reach,
+    // so the verdict is the violation of a motion the arm could make, a few to some tens of
+    // times Table I's accelerations and growing with μ (the starts used to begin up to 1.5 m
+    // from the base, and the verdicts said 10⁸-10¹¹). Before that, once every search broke
+    // down, it was "planner failed: no initial guess could be evaluated".
+    for (init, goal) in [REPOS, ROTATION] {
+        let verdict = |mu: f64| match plan(&request(init, goal, mu)) {
+            Err(Error::Infeasible { binding, violation }) => {
+                assert!(binding.contains("WAM joint"), "{binding}");
+                violation
+            }
+            other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
+        };
+        let (v15, v5) = (verdict(1.5), verdict(5.0));
+        assert!(1.0 < v15 && v15 < v5 && v5 < 100.0, "{init:?}: {v15}, {v5}");
     }
     // beyond the friction coefficients the model accepts
     let e = plan(&request(ROTATION.0, ROTATION.1, 100.0)).unwrap_err();

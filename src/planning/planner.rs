@@ -993,10 +993,22 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         let sum_n = p.f_n1().abs() + p.f_n2();
         let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
         let alpha_limit = 0.25 * (1.0 - o.margin) * p.c * p.a * p.mu * sum_n / p.inertia;
-        let [l1, l2, _] = req.arm.links;
+        let [l1, l2, l3] = req.arm.links;
         let home = Vector3::new(req.arm.base[0] + 0.75 * (l1 + l2), req.arm.base[1], 0.0);
+        // A slide of T₂ swings the object's velocity by about a_f T₂ (a_f = μΣf_N/m, §VI-B),
+        // so the symmetric guess enters it at a_f T₂/2, and its sticking phase travels
+        // (a_f T₂/2)² / (2 accel_limit) to get there. With high friction that leaves the
+        // arm's reach: at μ = 1.5 the guesses started 1.5 m from the base, every start kept
+        // the relaxed kinematics' 10⁹-fold violations, and the verdict named one of those.
+        // Both slides are shortened alike so that travel stays within half the reach (at the
+        // Table II friction it is within it: nothing changes).
+        let a_f = p.mu * sum_n / p.m;
+        let travel = 0.5 * (l1 + l2 + l3);
+        let t2_fit = 2.0 * (2.0 * accel_limit * travel).sqrt() / a_f;
+        let shrink = (t2_fit / 0.25).min(1.0);
         let mut guesses = Vec::new();
         for t2 in [0.15, 0.25] {
+            let t2 = (t2 * shrink).max(0.03);
             guesses.extend(candidates(
                 search.profile,
                 &req.r_init,
