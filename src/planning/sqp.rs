@@ -16,7 +16,8 @@
 //! ended at T_total 0.478 s, not 0.393 s. B is a damped-BFGS approximation of the Lagrangian
 //! Hessian, started at `I` or at a related problem's ([`solve_warm`]). The elastic slack `t`
 //! keeps an infeasible linearisation solvable, so a problem without a feasible point ends
-//! with its least violation and the constraint that binds, not a stall. Since the iterates
+//! with its least violation (the least violating iterate, which the merit's trade of
+//! violation against objective may have left) and the constraint that binds, not a stall. Since the iterates
 //! ride the active constraints at about the feasibility tolerance, the answer is the feasible
 //! iterate of least objective (if any), not merely the last.
 use std::collections::VecDeque;
@@ -247,6 +248,15 @@ pub fn solve_warm(
     // the feasible point of least objective seen: the iterates ride the constraints at about
     // the tolerance, so the last one may end just outside it
     let mut best_feasible: Option<Point> = None;
+    // and the iterate of least violation, the answer if none is feasible: the merit weighs
+    // the violation against the objective, so the iterates of a problem without a feasible
+    // point may leave it (a 20° rotation at μ = 1.5 ended at 222 times a limit where it had
+    // passed 8.9)
+    let mut least_violating = Point {
+        z: cur.z.clone(),
+        f: cur.f,
+        c: cur.c.clone(),
+    };
     let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
     // gradient and Jacobian at the current point: forward differences of the problem's
     // surrogate there (each difference quotient counts as an evaluation)
@@ -399,24 +409,27 @@ pub fn solve_warm(
                 } else {
                     // Second-order correction (against the Maratos effect): re-solve the QP
                     // with the linearisation shifted by the curvature seen along p, in the
-                    // shrunk region.
-                    radius = next_radius(radius, ratio, step_norm);
+                    // same region (the next iteration's is shrunk either way). Solved in the
+                    // shrunk region, as we had it, the correction could keep only half the
+                    // step; in p's own, the survey's 48 plans take 0.92× the instructions
+                    // (geometric mean) and come out 0.98× as long, single plans 0.60-1.35×.
                     let c_soc = &c_new - &jac * &p;
-                    solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
-                        .ok()
-                        .and_then(|qp2| {
-                            let z2 = &cur.z + &qp2.step;
-                            let (f2, c2) = eval(&z2).ok()?;
-                            let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
-                            (ared2 / pred.max(1e-300) > 0.05).then_some((
-                                Point {
-                                    z: z2,
-                                    f: f2,
-                                    c: c2,
-                                },
-                                qp2.step,
-                            ))
-                        })
+                    let soc =
+                        solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub);
+                    radius = next_radius(radius, ratio, step_norm);
+                    soc.ok().and_then(|qp2| {
+                        let z2 = &cur.z + &qp2.step;
+                        let (f2, c2) = eval(&z2).ok()?;
+                        let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
+                        (ared2 / pred.max(1e-300) > 0.05).then_some((
+                            Point {
+                                z: z2,
+                                f: f2,
+                                c: c2,
+                            },
+                            qp2.step,
+                        ))
+                    })
                 }
             }
             Err(_) => {
@@ -455,6 +468,13 @@ pub fn solve_warm(
             jac = jac_new;
             let viol = violation(&cur.c);
             let feasible = viol <= opts.feasibility_tol;
+            if viol < violation(&least_violating.c) {
+                least_violating = Point {
+                    z: cur.z.clone(),
+                    f: cur.f,
+                    c: cur.c.clone(),
+                };
+            }
             if feasible && best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
                 best_feasible = Some(Point {
                     z: cur.z.clone(),
@@ -491,10 +511,14 @@ pub fn solve_warm(
             break;
         }
     }
-    if let Some(b) = best_feasible
-        && (violation(&cur.c) > opts.feasibility_tol || b.f < cur.f)
-    {
-        cur = b;
+    match best_feasible {
+        Some(b) if violation(&cur.c) > opts.feasibility_tol || b.f < cur.f => cur = b,
+        None if violation(&cur.c) > opts.abandon_violation
+            && violation(&least_violating.c) < violation(&cur.c) =>
+        {
+            cur = least_violating
+        }
+        _ => {}
     }
     let binding = (0..m)
         .max_by(|&a, &b| cur.c[a].total_cmp(&cur.c[b]))
