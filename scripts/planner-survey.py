@@ -8,10 +8,13 @@ Goals beyond γ_max are rejected by the planner's input check and counted as suc
 also counts how the plans' SQPs ended (converged, stalled, max-iterations).
 
     python3 scripts/planner-survey.py [--cases N] [--out results.json] [--compare old.json]
-                                      [--instructions] [-v]
+                                      [--instructions] [--binary PATH] [-v]
 
 `--compare` reads an earlier `--out` and reports, over the regrasps both runs planned, the median
-ratio of plan lengths (this run / that run) and the cases only one of them planned. Timing
+ratio of plan lengths (this run / that run), their geometric mean, how many are longer or
+shorter by more than 5 %, the ratio of the instruction totals when both runs counted them, and
+the cases only one of them planned. `--binary` plans with another build (default
+target/release/slidegrasp; copy a build aside to compare it with a later one). Timing
 figures are CPU seconds of the child processes on a shared machine: read them as rough.
 `--instructions` runs each plan under `valgrind --tool=callgrind` (deterministic instruction
 counts, ~30× slower; needs valgrind) and prints the totals of the plans and of the infeasibility
@@ -56,14 +59,15 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--compare")
     ap.add_argument("--instructions", action="store_true")
+    ap.add_argument("--binary", default=BINARY)
     ap.add_argument("-v", action="store_true")
     args = ap.parse_args()
-    if not os.path.exists(BINARY):
-        sys.exit(f"{BINARY} not found: run `cargo build --release` first")
+    if not os.path.exists(args.binary):
+        sys.exit(f"{args.binary} not found: run `cargo build --release` first")
     env = dict(os.environ, RAYON_NUM_THREADS="1")
     results = []
     for i, (init, goal, mu) in enumerate(cases(args.cases)):
-        cmd = [BINARY, "plan", "--init", init, "--goal", goal, "--json"]
+        cmd = [args.binary, "plan", "--init", init, "--goal", goal, "--json"]
         cmd += ["--mu", mu] if mu else []
         if args.instructions:
             cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null"] + cmd
@@ -133,9 +137,18 @@ def main():
             sys.exit(f"{args.compare}: no regrasp planned in both runs (another case set?)")
         print(
             f"both planned {len(pairs)}: T_total ratio (this / {args.compare}) median "
-            f"{statistics.median(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f}; "
-            f"planned only by {args.compare}: {only_old}; only by this run: {only_new}"
+            f"{statistics.median(ratios):.3f}, geometric mean "
+            f"{statistics.geometric_mean(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f}, "
+            f"{sum(r > 1.05 for r in ratios)} longer and {sum(r < 0.95 for r in ratios)} shorter "
+            f"by > 5 %; planned only by {args.compare}: {only_old}; only by this run: {only_new}"
         )
+        if all("instructions" in r for r in old + results) and len(old) == len(results):
+            print(
+                "instructions, this / that: "
+                f"{sum(r['instructions'] for r in results) / sum(r['instructions'] for r in old):.3f}"
+                " (all regrasps); per plan, geometric mean "
+                f"{statistics.geometric_mean(n['instructions'] / o['instructions'] for o, n in pairs):.3f}"
+            )
 
 
 if __name__ == "__main__":

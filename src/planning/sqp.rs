@@ -408,16 +408,19 @@ pub fn solve_warm(
                     ))
                 } else {
                     // Second-order correction (against the Maratos effect): re-solve the QP
-                    // with the linearisation shifted by the curvature seen along p, in the
-                    // same region (the next iteration's is shrunk either way). Solved in the
-                    // shrunk region, as we had it, the correction could keep only half the
-                    // step; in p's own, the survey's 48 plans take 0.92× the instructions
-                    // (geometric mean) and come out 0.98× as long, single plans 0.60-1.35×.
+                    // with the linearisation shifted by the curvature seen along p, first in
+                    // p's own region, then, if that step is rejected too, in the halved one
+                    // the next iteration gets either way. Until session 13 only the halved
+                    // one was tried, so a correction could keep half the step at most. On the
+                    // survey (README) the 48 plans now take 0.91× the instructions and come
+                    // out 0.98× as long (geometric means; single plans 0.68-1.17×); p's own
+                    // region alone did as well on average but single plans came out
+                    // 0.60-1.35× as long, the 15 mm translation benchmark 1.35×.
                     let c_soc = &c_new - &jac * &p;
-                    let soc =
-                        solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub);
-                    radius = next_radius(radius, ratio, step_norm);
-                    soc.ok().and_then(|qp2| {
+                    let corrected = |radius: f64| -> Option<(Point, DVector<f64>)> {
+                        let qp2 =
+                            solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
+                                .ok()?;
                         let z2 = &cur.z + &qp2.step;
                         let (f2, c2) = eval(&z2).ok()?;
                         let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
@@ -429,7 +432,10 @@ pub fn solve_warm(
                             },
                             qp2.step,
                         ))
-                    })
+                    };
+                    let own = corrected(radius);
+                    radius = next_radius(radius, ratio, step_norm);
+                    own.or_else(|| corrected(radius))
                 }
             }
             Err(_) => {
