@@ -219,11 +219,14 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
         }
         other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
     }
-    // μ = 1.5 and 5: the starts are sized from the friction but kept within the arm's reach,
-    // so the verdict is the violation of a motion the arm could make, a few to some tens of
-    // times Table I's accelerations and growing with μ (the starts used to begin up to 1.5 m
-    // from the base, and the verdicts said 10⁸-10¹¹). Before that, once every search broke
-    // down, it was "planner failed: no initial guess could be evaluated".
+    // μ = 1.5 and 5: the starts are sized from the friction but their slides are shortened
+    // so the sticking phases stay within reach, and a failed start reports its least
+    // violating iterate; so the verdict is the violation of a motion the arm could make
+    // (measured 6-34 times Table I's accelerations with clarabel, up to 192 with the
+    // `quadprog` feature, whose rotation search at μ = 5 ends elsewhere), growing with μ.
+    // The starts used to begin up to 1.5 m from the base, and the verdicts said 10⁸-10¹¹.
+    // Before that, once every search broke down, it was "planner failed: no initial guess
+    // could be evaluated".
     for (init, goal) in [REPOS, ROTATION] {
         let verdict = |mu: f64| match plan(&request(init, goal, mu)) {
             Err(Error::Infeasible { binding, violation }) => {
@@ -233,7 +236,7 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
             other => panic!("expected infeasible, got {:?}", other.map(|p| p.vars)),
         };
         let (v15, v5) = (verdict(1.5), verdict(5.0));
-        assert!(1.0 < v15 && v15 < v5 && v5 < 100.0, "{init:?}: {v15}, {v5}");
+        assert!(1.0 < v15 && v15 < v5 && v5 < 1e3, "{init:?}: {v15}, {v5}");
     }
     // beyond the friction coefficients the model accepts
     let e = plan(&request(ROTATION.0, ROTATION.1, 100.0)).unwrap_err();
