@@ -1004,10 +1004,11 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         // Table II friction it is within it: nothing changes).
         let a_f = p.mu * sum_n / p.m;
         let travel = 0.5 * (l1 + l2 + l3);
+        let slides = [0.15, 0.25];
         let t2_fit = 2.0 * (2.0 * accel_limit * travel).sqrt() / a_f;
-        let shrink = (t2_fit / 0.25).min(1.0);
+        let shrink = (t2_fit / slides[1]).min(1.0);
         let mut guesses = Vec::new();
-        for t2 in [0.15, 0.25] {
+        for t2 in slides {
             let t2 = (t2 * shrink).max(0.03);
             guesses.extend(candidates(
                 search.profile,

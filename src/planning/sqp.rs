@@ -17,9 +17,9 @@
 //! Hessian, started at `I` or at a related problem's ([`solve_warm`]). The elastic slack `t`
 //! keeps an infeasible linearisation solvable, so a problem without a feasible point ends
 //! with its least violation (the least violating iterate, which the merit's trade of
-//! violation against objective may have left) and the constraint that binds, not a stall. Since the iterates
-//! ride the active constraints at about the feasibility tolerance, the answer is the feasible
-//! iterate of least objective (if any), not merely the last.
+//! violation against objective may have left) and the constraint that binds, not a stall.
+//! Since the iterates ride the active constraints at about the feasibility tolerance, the
+//! answer is the feasible iterate of least objective (if any), not merely the last.
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -147,6 +147,7 @@ pub struct SqpReport {
     pub hessian: DMatrix<f64>,
 }
 
+#[derive(Clone)]
 struct Point {
     z: DVector<f64>,
     f: f64,
@@ -252,11 +253,7 @@ pub fn solve_warm(
     // the violation against the objective, so the iterates of a problem without a feasible
     // point may leave it (a 20° rotation at μ = 1.5 ended at 222 times a limit where it had
     // passed 8.9)
-    let mut least_violating = Point {
-        z: cur.z.clone(),
-        f: cur.f,
-        c: cur.c.clone(),
-    };
+    let mut least_violating = cur.clone();
     let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
     // gradient and Jacobian at the current point: forward differences of the problem's
     // surrogate there (each difference quotient counts as an evaluation)
@@ -475,18 +472,10 @@ pub fn solve_warm(
             let viol = violation(&cur.c);
             let feasible = viol <= opts.feasibility_tol;
             if viol < violation(&least_violating.c) {
-                least_violating = Point {
-                    z: cur.z.clone(),
-                    f: cur.f,
-                    c: cur.c.clone(),
-                };
+                least_violating = cur.clone();
             }
             if feasible && best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
-                best_feasible = Some(Point {
-                    z: cur.z.clone(),
-                    f: cur.f,
-                    c: cur.c.clone(),
-                });
+                best_feasible = Some(cur.clone());
             }
             // near feasible (the iterates ride the active constraints at about the
             // tolerance, some just outside it) and the objective has stopped moving
