@@ -408,6 +408,28 @@ fn plan_bad_input_and_infeasible_goals() {
         err.contains("no feasible plan") && err.contains("violated"),
         "{err}"
     );
+    // with --json the verdict is a JSON object as well (it used to print nothing on stdout)
+    let (code, out, err) = run(&[
+        "plan",
+        "--init",
+        "-0.011,-0.022,164",
+        "--goal",
+        "0,0,180",
+        "--mu",
+        "0.34",
+        "--json",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("no feasible plan"), "{err}");
+    assert_eq!(out.lines().count(), 1, "one JSON line: {out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "infeasible", "{v}");
+    assert!(v["violation"].as_f64().unwrap() > 0.01, "{v}");
+    let binding = v["binding"].as_str().unwrap();
+    assert!(
+        binding.contains("WAM joint") && err.contains(binding),
+        "{v}"
+    );
     let (code, _, err) = run(&["plan", "--init", "0,0,nan", "--goal", "0,0,180"]);
     assert_eq!(code, 2, "{err}");
     // a sampling rate whose samples would not fit in memory (or miss whole phases) is an

@@ -123,7 +123,7 @@ where
     let (result, json) = match &cli.command {
         Command::OneDof(a) => (done(one_dof::run(a)), a.json),
         Command::LimitSurface(a) => (done(limit_surface::run(a)), a.json),
-        Command::Plan(a) => (done(plan::run(a)), a.json),
+        Command::Plan(a) => (plan::run(a), a.json),
         Command::Simulate(a) => (done(simulate::run(a)), a.json),
         Command::Model(a) => (done(simulate::run_model(a)), a.json),
         Command::IdentifyLs(a) => (done(simulate::run_identify(a)), a.json),

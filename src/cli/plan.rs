@@ -178,7 +178,9 @@ fn write_csv(plan: &Plan, path: &PathBuf, force: bool) -> Result<(), CliError> {
     write().map_err(|e| CliError::Failed(format!("writing {}: {e}", path.display())))
 }
 
-pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
+/// The plan's report, and whether there is a plan (`false`: the `--json` verdict of a goal
+/// without one, exit code 1).
+pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
     crate::error::check::positive("mu", args.mu)?;
     crate::error::check::positive("rate", args.rate)?;
     let req = PlanRequest {
@@ -217,8 +219,44 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
         Some(w) => plan_warm(&req, w),
         None => plan(&req),
     };
+    // with --json, a goal without a plan gets a JSON verdict too (the message still goes to
+    // stderr, and the exit code is 1)
+    let verdict = |e: &Error, mut json: serde_json::Value| {
+        let text = match &max_mu {
+            Some(m) => format!("{e}; largest feasible: {m}"),
+            None => e.to_string(),
+        };
+        eprintln!("error: {text}");
+        json["error"] = text.clone().into();
+        json["max_mu"] = max_mu.clone().unwrap_or_default();
+        Ok((Report { json, text }, false))
+    };
     let p = match planned {
         Ok(p) => p,
+        Err(
+            ref e @ Error::Infeasible {
+                ref binding,
+                violation,
+            },
+        ) if args.json => {
+            return verdict(
+                e,
+                json!({"status": "infeasible", "binding": binding, "violation": violation}),
+            );
+        }
+        Err(
+            ref e @ Error::ForwardCheckFailed {
+                error_mm,
+                error_deg,
+                ..
+            },
+        ) if args.json => {
+            return verdict(
+                e,
+                json!({"status": "forward-check-failed",
+                    "forward_error_mm": error_mm, "forward_error_deg": error_deg}),
+            );
+        }
         Err(e @ Error::Infeasible { .. }) if max_mu.is_some() => {
             return Err(CliError::Failed(format!(
                 "{e}; largest feasible: {}",
@@ -305,5 +343,5 @@ pub(super) fn run(args: &PlanArgs) -> Result<Report, CliError> {
             .unwrap_or_default(),
         d = s.delta * 100.0,
     );
-    Ok(Report { json, text })
+    Ok((Report { json, text }, true))
 }
