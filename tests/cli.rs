@@ -394,7 +394,8 @@ fn plan_bad_input_and_infeasible_goals() {
         err.contains("[1.0000e300, 0.0000] m (gamma = 1.0000e300 m)") && err.len() < 200,
         "{err}"
     );
-    let (code, _, err) = run(&[
+    // the paper's measured μ: no plan
+    let repos_034 = [
         "plan",
         "--init",
         "-0.011,-0.022,164",
@@ -402,23 +403,15 @@ fn plan_bad_input_and_infeasible_goals() {
         "0,0,180",
         "--mu",
         "0.34",
-    ]);
+    ];
+    let (code, _, err) = run(&repos_034);
     assert_eq!(code, 1, "{err}");
     assert!(
         err.contains("no feasible plan") && err.contains("violated"),
         "{err}"
     );
     // with --json the verdict is a JSON object as well (it used to print nothing on stdout)
-    let (code, out, err) = run(&[
-        "plan",
-        "--init",
-        "-0.011,-0.022,164",
-        "--goal",
-        "0,0,180",
-        "--mu",
-        "0.34",
-        "--json",
-    ]);
+    let (code, out, err) = run(&[&repos_034[..], &["--json"]].concat());
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("no feasible plan"), "{err}");
     assert_eq!(out.lines().count(), 1, "one JSON line: {out}");
