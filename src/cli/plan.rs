@@ -221,11 +221,12 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
     };
     // with --json, a goal without a plan gets a JSON verdict too (the message still goes to
     // stderr, and the exit code is 1)
+    let message = |e: &Error| match &max_mu {
+        Some(m) => format!("{e}; largest feasible: {m}"),
+        None => e.to_string(),
+    };
     let verdict = |e: &Error, mut json: serde_json::Value| {
-        let text = match &max_mu {
-            Some(m) => format!("{e}; largest feasible: {m}"),
-            None => e.to_string(),
-        };
+        let text = message(e);
         eprintln!("error: {text}");
         json["error"] = text.clone().into();
         json["max_mu"] = max_mu.clone().unwrap_or_default();
@@ -258,10 +259,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
             );
         }
         Err(e @ Error::Infeasible { .. }) if max_mu.is_some() => {
-            return Err(CliError::Failed(format!(
-                "{e}; largest feasible: {}",
-                max_mu.unwrap_or_default()
-            )));
+            return Err(CliError::Failed(message(&e)));
         }
         Err(e) => return Err(e.into()),
     };

@@ -988,6 +988,7 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         .transpose()?;
     let search = coarse.as_ref().unwrap_or(&problem);
     let p = &req.params;
+    let (lower, upper, scale) = bounds_and_scale();
     // the physics-based starts, least violating first (not built when a warm start plans)
     let cold_starts = || -> Vec<(f64, DesignVars)> {
         let sum_n = p.f_n1().abs() + p.f_n2();
@@ -1009,7 +1010,7 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         let shrink = (t2_fit / slides[1]).min(1.0);
         let mut guesses = Vec::new();
         for t2 in slides {
-            let t2 = (t2 * shrink).max(0.03);
+            let t2 = (t2 * shrink).max(DesignVars::from_slice(&lower).t2);
             guesses.extend(candidates(
                 search.profile,
                 &req.r_init,
@@ -1042,7 +1043,6 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         scored.sort_by(|a, b| a.0.total_cmp(&b.0));
         scored
     };
-    let (lower, upper, scale) = bounds_and_scale();
     let mut evaluations = 0;
     // the full problem from a coarse end point, repeated in rounds (each warm-started from the
     // last one's Hessian model) while the full sampling still finds it violated, up to the

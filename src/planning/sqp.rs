@@ -251,8 +251,8 @@ pub fn solve_warm(
     let mut best_feasible: Option<Point> = None;
     // and the iterate of least violation, the answer if none is feasible: the merit weighs
     // the violation against the objective, so the iterates of a problem without a feasible
-    // point may leave it (a 20° rotation at μ = 1.5 ended at 222 times a limit where it had
-    // passed 8.9)
+    // point may leave it (in a build of session 13 that returned the last iterate, a 20°
+    // rotation at μ = 1.5 ended at 222 times a limit; returning this one, at 6.2)
     let mut least_violating = cur.clone();
     let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
     // gradient and Jacobian at the current point: forward differences of the problem's
