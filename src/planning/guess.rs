@@ -3,7 +3,8 @@
 //! The slide's friction is known in advance ([`SlideProfile`]); choosing `q̇_o(T₁)` so that the
 //! object's velocity swings symmetrically through the slide (`q̇_o(T₁+T₂) ≈ −q̇_o(T₁)`) keeps the
 //! hand's speeds smallest. The sticking phases then accelerate from rest and decelerate to rest
-//! at a fraction of the friction limit (constant-acceleration cubics), and the whole motion is
+//! at a fraction of the friction limit (constant-acceleration cubics, each at least
+//! [`GuessSettings::min_stick`] long), and the whole motion is
 //! placed so the hand is at a comfortable arm pose at mid-slide, for several object headings.
 use nalgebra::Vector3;
 
@@ -23,6 +24,8 @@ pub struct GuessSettings {
     pub home: Vector3<f64>,
     /// Number of object headings.
     pub headings: usize,
+    /// Shortest sticking phase (s).
+    pub min_stick: f64,
 }
 
 /// Candidate guesses, one per object heading.
@@ -38,6 +41,7 @@ pub fn candidates(
         alpha_limit,
         home,
         headings,
+        min_stick,
     } = *settings;
     let mut out = Vec::with_capacity(headings);
     for k in 0..headings {
@@ -55,7 +59,7 @@ pub fn candidates(
         let dur = |v: &Vector3<f64>| {
             (v.xy().norm() / accel_limit)
                 .max(v.z.abs() / alpha_limit)
-                .max(0.3)
+                .max(min_stick)
         };
         let (t1, t3) = (dur(&v1), dur(&v2));
         let mut vars = DesignVars {

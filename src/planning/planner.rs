@@ -1002,7 +1002,10 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         // arm's reach: at μ = 1.5 the guesses started 1.5 m from the base, every start kept
         // the relaxed kinematics' 10⁹-fold violations, and the verdict named one of those.
         // Both slides are shortened alike so that travel stays within half the reach (at the
-        // Table II friction it is within it: nothing changes).
+        // Table II friction it is within it: nothing changes), and the sticking phases'
+        // 0.3 s floor with them: once it binds (μ ≳ 0.3) it sets their length, and at μ = 5
+        // the unscaled floor let a phase travel a metre, so that five of six starts of a 20°
+        // rotation began at ~10⁷ times a limit.
         let a_f = p.mu * sum_n / p.m;
         let travel = 0.5 * (l1 + l2 + l3);
         let slides = [0.15, 0.25];
@@ -1021,6 +1024,7 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
                     alpha_limit,
                     home,
                     headings: o.headings.max(1),
+                    min_stick: 0.3 * shrink,
                 },
             ));
         }

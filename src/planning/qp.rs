@@ -9,6 +9,15 @@
 //! clarabel's (README, "Speed"). That crate is GPL-2.0, so the feature is off by default: a
 //! build with it is a GPL-2.0 work. The method needs P strictly convex, so it solves with
 //! `P + εI`, `ε = 10⁻⁸ max(1, ‖q‖∞)` (the elastic slacks have no curvature of their own).
+//!
+//! It also gets every row scaled to unit norm (`aⱼ/‖aⱼ‖ · x ≤ bⱼ/‖aⱼ‖`, the same QP; the
+//! multipliers are scaled back). quadprog 0.1.0 counts a row violated when its slack
+//! `bⱼ − aⱼ·x` is below `−f64::EPSILON`, an absolute test without an iteration limit; the
+//! SQP's rows have norms from ~0.3 to ~350, and a sample on both sides of a phase junction
+//! gives parallel rows. Then rounding-level violations made it add and drop the same rows
+//! for ever: a subproblem of §IX-A at μ = 1.5 with the guesses' sticking phases shortened
+//! (tests/data/quadprog-cycling-subproblem.bin, the test below). Scaled rows make the test
+//! relative to each row, and that subproblem solves in ~2 ms.
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::Result;
@@ -65,12 +74,19 @@ pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
     let eps = 1e-8 * qp.q.amax().max(1.0);
     // row-major: the symmetric P's column-major storage is its own, and Aᵀ's is A's
     let mut p = &qp.p + DMatrix::identity(nv, nv) * eps;
-    let a = qp.a.transpose();
+    let mut a = qp.a.transpose();
+    let mut b = qp.b.clone();
+    // each row (a column of Aᵀ) to unit norm; a zero row stays as it is
+    let norms: Vec<f64> = a.column_iter().map(|row| row.norm()).collect();
+    for (j, &norm) in norms.iter().enumerate().filter(|&(_, &norm)| norm > 0.0) {
+        a.column_mut(j).unscale_mut(norm);
+        b[j] /= norm;
+    }
     let sol = quadprog::solve_qp(
         p.as_mut_slice(),
         qp.q.as_slice(),
         a.as_slice(),
-        qp.b.as_slice(),
+        b.as_slice(),
         0,
         false,
     )
@@ -78,5 +94,93 @@ pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
         solver: "quadprog (SQP subproblem)",
         status: e.to_string(),
     })?;
-    Ok((sol.sol, sol.lagr))
+    // a scaled row's multiplier is the row's own times its norm
+    let z = sol
+        .lagr
+        .iter()
+        .zip(&norms)
+        .map(|(&z, &norm)| if norm > 0.0 { z / norm } else { z })
+        .collect();
+    Ok((sol.sol, z))
+}
+
+#[cfg(test)]
+mod tests {
+    //! A degenerate subproblem (on which quadprog 0.1.0 cycled) is solved to its KKT point.
+    use super::*;
+
+    /// The SQP subproblem that quadprog cycled on with unscaled rows: 52 variables (15 and
+    /// 37 elastic slacks), 120 rows of norms 0.29-350 with parallel pairs, `‖q‖∞` = 24300.
+    /// Little-endian: n and m as u64, then P (n × n), q, A (m × n), b, column-major f64.
+    fn cycling_subproblem() -> DenseQp {
+        let bytes = include_bytes!("../../tests/data/quadprog-cycling-subproblem.bin");
+        let word = |k: usize| -> [u8; 8] { bytes[8 * k..8 * k + 8].try_into().unwrap() };
+        let (n, m) = (
+            u64::from_le_bytes(word(0)) as usize,
+            u64::from_le_bytes(word(1)) as usize,
+        );
+        let vals: Vec<f64> = (2..bytes.len() / 8)
+            .map(|k| f64::from_le_bytes(word(k)))
+            .collect();
+        assert_eq!(vals.len(), n * n + n + m * n + m);
+        let (p, rest) = vals.split_at(n * n);
+        let (q, rest) = rest.split_at(n);
+        let (a, b) = rest.split_at(m * n);
+        DenseQp {
+            p: DMatrix::from_column_slice(n, n, p),
+            q: DVector::from_column_slice(q),
+            a: DMatrix::from_column_slice(m, n, a),
+            b: DVector::from_column_slice(b),
+        }
+    }
+
+    #[test]
+    fn a_degenerate_subproblem_is_solved_to_its_kkt_point() {
+        let qp = cycling_subproblem();
+        // a solver that cycles never returns: wait for it on another thread, and fail after
+        // two minutes (it takes milliseconds) rather than hang the suite
+        let (tx, rx) = std::sync::mpsc::channel();
+        let job = DenseQp {
+            p: qp.p.clone(),
+            q: qp.q.clone(),
+            a: qp.a.clone(),
+            b: qp.b.clone(),
+        };
+        std::thread::spawn(move || tx.send(solve(&job)));
+        let (x, z) = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("the QP solver did not return")
+            .expect("the QP solver failed");
+        let (x, z) = (DVector::from_vec(x), DVector::from_vec(z));
+        let slack = &qp.b - &qp.a * &x;
+        // each row's violation in its own units (a unit normal)
+        for j in 0..qp.b.len() {
+            let violation = -slack[j] / qp.a.row(j).norm();
+            assert!(violation <= 1e-9, "row {j} violated by {violation:e}");
+            assert!(z[j] >= 0.0, "multiplier {j} = {:e}", z[j]);
+        }
+        let objective = 0.5 * x.dot(&(&qp.p * &x)) + qp.q.dot(&x);
+        // complementarity Σ zⱼ sⱼ (the duality gap) and stationarity to 1e-8 relative; the
+        // quadprog build solves with P + εI (ε = 1e-8 max(1, ‖q‖∞), module docs), which
+        // leaves εx in the residual of P
+        let gap: f64 = z
+            .iter()
+            .zip(slack.iter())
+            .map(|(z, s)| z * s.max(0.0))
+            .sum();
+        assert!(gap <= 1e-8 * objective.abs(), "Σ zⱼ sⱼ = {gap:e}");
+        let stationarity = (&qp.p * &x + &qp.q + qp.a.transpose() * &z).amax();
+        let eps = 1e-8 * qp.q.amax().max(1.0);
+        assert!(
+            stationarity <= eps * (1.0 + x.amax()),
+            "‖Px + q + Aᵀz‖∞ = {stationarity:e} (‖q‖∞ = {:e})",
+            qp.q.amax()
+        );
+        // both builds' solvers reach this optimum (clarabel 1.588991281343e6, quadprog
+        // 1.588991281292e6 when the test was written)
+        assert!(
+            (objective / 1.5889912813e6 - 1.0).abs() <= 1e-9,
+            "objective {objective}"
+        );
+    }
 }
