@@ -26,18 +26,22 @@
 //! Every returned plan passes an independent forward check: the stick/slip integrator of
 //! [`crate::dynamics`] drives the object with the planned *hand* motion.
 
+mod aggregate;
 mod cubic;
+mod forward;
 mod guess;
+mod plan;
 mod planner;
+mod problem;
 mod qp;
+mod request;
 mod slide;
 pub mod sqp;
 mod trajectory;
 
 pub use cubic::Cubic;
-pub use planner::{
-    CoarseSearch, ForwardCheck, Objective, Plan, PlanRequest, PlanSample, PlannerOptions,
-    RATE_RANGE, Sensitivity, WarmStart, max_feasible_mu, plan, plan_warm,
-};
+pub use plan::{ForwardCheck, Plan, PlanSample, Sensitivity, WarmStart};
+pub use planner::{max_feasible_mu, plan, plan_warm};
+pub use request::{CoarseSearch, Objective, PlanRequest, PlannerOptions, RATE_RANGE};
 pub use slide::{SlideNodes, SlideProfile};
 pub use trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};
