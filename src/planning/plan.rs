@@ -86,7 +86,8 @@ pub struct Plan {
     /// Highest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max on the dense samples.
     pub max_joint_ratio: [f64; 2],
     /// Rest at the start pose before the motion (s), less than one sample interval: with
-    /// [`PlannerOptions::align_slide_start`](super::PlannerOptions::align_slide_start) it puts the slide's start T₁ on a sample instant.
+    /// [`PlannerOptions::align_slide_start`](super::PlannerOptions::align_slide_start) it puts
+    /// the slide's start T₁ on a sample instant.
     pub lead_in: f64,
     /// Samples at `options.rate`, from the start of the lead-in (the plan's time `t` is at
     /// sample time `lead_in + t`).
@@ -102,7 +103,8 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// A start for [`plan_warm`](super::plan_warm) of a related request (a nearby grasp, another μ).
+    /// A start for [`plan_warm`](super::plan_warm) of a related request (a nearby grasp,
+    /// another μ).
     pub fn warm_start(&self) -> WarmStart {
         WarmStart {
             vars: self.vars,
@@ -121,8 +123,8 @@ impl Plan {
     }
 }
 
-/// Where [`plan_warm`](super::plan_warm) starts: a plan's design variables and the SQP's Hessian model there
-/// (scaled variables, symmetric positive definite).
+/// Where [`plan_warm`](super::plan_warm) starts: a plan's design variables and the SQP's
+/// Hessian model there (scaled variables, symmetric positive definite).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WarmStart {
     pub(super) vars: DesignVars,

@@ -45,10 +45,11 @@ pub struct PlannerOptions {
     pub effort_weight: f64,
     /// Output sampling rate (Hz); 500 is the paper's control rate.
     pub rate: f64,
-    /// Start the samples with a rest ([`Plan::lead_in`](super::Plan::lead_in), less than one sample interval) so
-    /// that T₁ falls on a sample instant. A controller ticking at `rate` then switches the
-    /// hand's acceleration to the slide's exactly at T₁; inside a tick, the switch is smeared
-    /// over the tick and the miss depends on where in it T₁ falls (README, "Control ticks").
+    /// Start the samples with a rest ([`Plan::lead_in`](super::Plan::lead_in), less than one
+    /// sample interval) so that T₁ falls on a sample instant. A controller ticking at `rate`
+    /// then switches the hand's acceleration to the slide's exactly at T₁; inside a tick, the
+    /// switch is smeared over the tick and the miss depends on where in it T₁ falls (README,
+    /// "Control ticks").
     pub align_slide_start: bool,
     /// Relative perturbation for the μ and normal-force sensitivity (0.05 = ±5 %).
     pub sensitivity_delta: f64,
@@ -70,9 +71,9 @@ pub struct PlannerOptions {
 /// along curved active constraints, not by the cost of a step, so the starts are solved on the
 /// same problem sampled coarsely (about a quarter of the work per evaluation), and only the
 /// best end point is refined on the full problem, its SQP started from the search's final
-/// Hessian model ([`sqp::solve_warm`](super::sqp::solve_warm): from `I`, the §IX-A refinement took 15 iterations, now
-/// 6). The refinement enforces every constraint at the full sampling density; a plan is
-/// feasible there or not returned.
+/// Hessian model ([`sqp::solve_warm`](super::sqp::solve_warm): from `I`, the §IX-A refinement
+/// took 15 iterations, now 6). The refinement enforces every constraint at the full sampling
+/// density; a plan is feasible there or not returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoarseSearch {
     /// Constraint samples per phase of the search problem.
