@@ -277,44 +277,46 @@ impl<'a> Problem<'a> {
             q_ref = js.q;
             for (i, joint) in JOINT_NAMES.iter().enumerate() {
                 let range = cfg.q_max[i] - cfg.q_min[i];
-                col.push((js.q[i] - cfg.q_max[i]) / range, || {
-                    format!(
-                        "{} position at t = {t:.3} s ({ph}) <= {} rad",
-                        joint, cfg.q_max[i]
-                    )
-                });
-                col.push((cfg.q_min[i] - js.q[i]) / range, || {
-                    format!(
-                        "{} position at t = {t:.3} s ({ph}) >= {} rad",
-                        joint, cfg.q_min[i]
-                    )
-                });
                 let vr = js.qd[i] / (b * cfg.qd_max[i]);
-                col.push(vr - 1.0, || {
-                    format!(
-                        "{} speed at t = {t:.3} s ({ph}) <= {} rad/s (Table I)",
-                        joint, cfg.qd_max[i]
-                    )
-                });
-                col.push(-vr - 1.0, || {
-                    format!(
-                        "{} speed at t = {t:.3} s ({ph}) >= -{} rad/s (Table I)",
-                        joint, cfg.qd_max[i]
-                    )
-                });
                 let ar = js.qdd[i] / (b * cfg.qdd_max[i]);
-                col.push(ar - 1.0, || {
-                    format!(
-                        "{} acceleration at t = {t:.3} s ({ph}) <= {} rad/s^2 (Table I)",
-                        joint, cfg.qdd_max[i]
-                    )
-                });
-                col.push(-ar - 1.0, || {
-                    format!(
-                        "{} acceleration at t = {t:.3} s ({ph}) >= -{} rad/s^2 (Table I)",
-                        joint, cfg.qdd_max[i]
-                    )
-                });
+                // (value, what, bound as the message states it), in the collector's slot order
+                let rows = [
+                    (
+                        (js.q[i] - cfg.q_max[i]) / range,
+                        "position",
+                        "<=",
+                        cfg.q_max[i],
+                        "rad",
+                    ),
+                    (
+                        (cfg.q_min[i] - js.q[i]) / range,
+                        "position",
+                        ">=",
+                        cfg.q_min[i],
+                        "rad",
+                    ),
+                    (vr - 1.0, "speed", "<=", cfg.qd_max[i], "rad/s (Table I)"),
+                    (-vr - 1.0, "speed", ">=", -cfg.qd_max[i], "rad/s (Table I)"),
+                    (
+                        ar - 1.0,
+                        "acceleration",
+                        "<=",
+                        cfg.qdd_max[i],
+                        "rad/s^2 (Table I)",
+                    ),
+                    (
+                        -ar - 1.0,
+                        "acceleration",
+                        ">=",
+                        -cfg.qdd_max[i],
+                        "rad/s^2 (Table I)",
+                    ),
+                ];
+                for (v, what, op, bound, unit) in rows {
+                    col.push(v, || {
+                        format!("{joint} {what} at t = {t:.3} s ({ph}) {op} {bound} {unit}")
+                    });
+                }
                 effort += (js.qdd[i] / cfg.qdd_max[i]).powi(2) * dt;
             }
             if let Some(gls) = self.sticking_gls(p.phase) {
