@@ -279,41 +279,26 @@ impl<'a> Problem<'a> {
                 let range = cfg.q_max[i] - cfg.q_min[i];
                 let vr = js.qd[i] / (b * cfg.qd_max[i]);
                 let ar = js.qdd[i] / (b * cfg.qdd_max[i]);
-                // (value, what, bound as the message states it), in the collector's slot order
-                let rows = [
-                    (
-                        (js.q[i] - cfg.q_max[i]) / range,
-                        "position",
-                        "<=",
-                        cfg.q_max[i],
-                        "rad",
-                    ),
-                    (
-                        (cfg.q_min[i] - js.q[i]) / range,
-                        "position",
-                        ">=",
-                        cfg.q_min[i],
-                        "rad",
-                    ),
-                    (vr - 1.0, "speed", "<=", cfg.qd_max[i], "rad/s (Table I)"),
-                    (-vr - 1.0, "speed", ">=", -cfg.qd_max[i], "rad/s (Table I)"),
-                    (
-                        ar - 1.0,
-                        "acceleration",
-                        "<=",
-                        cfg.qdd_max[i],
-                        "rad/s^2 (Table I)",
-                    ),
-                    (
-                        -ar - 1.0,
-                        "acceleration",
-                        ">=",
-                        -cfg.qdd_max[i],
-                        "rad/s^2 (Table I)",
-                    ),
+                // in the collector's slot order: position ≤ max, ≥ min, speed ≤, ≥, acceleration
+                // ≤, ≥ (the message built only for a kept label)
+                let values = [
+                    (js.q[i] - cfg.q_max[i]) / range,
+                    (cfg.q_min[i] - js.q[i]) / range,
+                    vr - 1.0,
+                    -vr - 1.0,
+                    ar - 1.0,
+                    -ar - 1.0,
                 ];
-                for (v, what, op, bound, unit) in rows {
+                for (k, v) in values.into_iter().enumerate() {
                     col.push(v, || {
+                        let (what, op, bound, unit) = match k {
+                            0 => ("position", "<=", cfg.q_max[i], "rad"),
+                            1 => ("position", ">=", cfg.q_min[i], "rad"),
+                            2 => ("speed", "<=", cfg.qd_max[i], "rad/s (Table I)"),
+                            3 => ("speed", ">=", -cfg.qd_max[i], "rad/s (Table I)"),
+                            4 => ("acceleration", "<=", cfg.qdd_max[i], "rad/s^2 (Table I)"),
+                            _ => ("acceleration", ">=", -cfg.qdd_max[i], "rad/s^2 (Table I)"),
+                        };
                         format!("{joint} {what} at t = {t:.3} s ({ph}) {op} {bound} {unit}")
                     });
                 }
