@@ -15,14 +15,15 @@
 //! `bⱼ − aⱼ·x` is below `−f64::EPSILON`, an absolute test without an iteration limit; the
 //! SQP's rows have norms from ~0.3 to ~350, and a sample on both sides of a phase junction
 //! gives parallel rows. Then rounding-level violations made it add and drop the same rows
-//! for ever: a subproblem of §IX-A at μ = 1.5 with the guesses' sticking phases shortened
-//! (tests/data/quadprog-cycling-subproblem.bin, the test below). Scaled rows make the test
-//! relative to each row, and that subproblem solves in ~2 ms.
+//! for ever: a subproblem of §IX-A at μ = 1.5 once the guesses' sticking phases were
+//! shortened at high friction (tests/data/quadprog-cycling-subproblem.bin, the test below).
+//! Scaled rows make the test relative to each row, and that subproblem solves in ~2 ms.
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::Result;
 
 /// A dense QP `min ½ xᵀPx + qᵀx` s.t. `Ax ≤ b`.
+#[derive(Clone)]
 pub(crate) struct DenseQp {
     /// `P` (symmetric; only its upper triangle is read by clarabel).
     pub p: DMatrix<f64>,
@@ -67,11 +68,17 @@ pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
     )
 }
 
+/// The `ε` of `P + εI` that the `quadprog` build solves with (module docs).
+#[cfg(any(test, feature = "quadprog"))]
+fn regularization(q: &DVector<f64>) -> f64 {
+    1e-8 * q.amax().max(1.0)
+}
+
 /// The solution `x` and the rows' multipliers `z`.
 #[cfg(feature = "quadprog")]
 pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
     let nv = qp.q.len();
-    let eps = 1e-8 * qp.q.amax().max(1.0);
+    let eps = regularization(&qp.q);
     // row-major: the symmetric P's column-major storage is its own, and Aᵀ's is A's
     let mut p = &qp.p + DMatrix::identity(nv, nv) * eps;
     let mut a = qp.a.transpose();
@@ -140,12 +147,7 @@ mod tests {
         // a solver that cycles never returns: wait for it on another thread, and fail after
         // two minutes (it takes milliseconds) rather than hang the suite
         let (tx, rx) = std::sync::mpsc::channel();
-        let job = DenseQp {
-            p: qp.p.clone(),
-            q: qp.q.clone(),
-            a: qp.a.clone(),
-            b: qp.b.clone(),
-        };
+        let job = qp.clone();
         std::thread::spawn(move || tx.send(solve(&job)));
         let (x, z) = rx
             .recv_timeout(std::time::Duration::from_secs(120))
@@ -161,8 +163,7 @@ mod tests {
         }
         let objective = 0.5 * x.dot(&(&qp.p * &x)) + qp.q.dot(&x);
         // complementarity Σ zⱼ sⱼ (the duality gap) and stationarity to 1e-8 relative; the
-        // quadprog build solves with P + εI (ε = 1e-8 max(1, ‖q‖∞), module docs), which
-        // leaves εx in the residual of P
+        // quadprog build solves with P + εI, which leaves εx in the residual of P
         let gap: f64 = z
             .iter()
             .zip(slack.iter())
@@ -170,7 +171,7 @@ mod tests {
             .sum();
         assert!(gap <= 1e-8 * objective.abs(), "Σ zⱼ sⱼ = {gap:e}");
         let stationarity = (&qp.p * &x + &qp.q + qp.a.transpose() * &z).amax();
-        let eps = 1e-8 * qp.q.amax().max(1.0);
+        let eps = regularization(&qp.q);
         assert!(
             stationarity <= eps * (1.0 + x.amax()),
             "‖Px + q + Aᵀz‖∞ = {stationarity:e} (‖q‖∞ = {:e})",
