@@ -22,7 +22,7 @@ for c in "-0.011,-0.022,164 0,0,180" "0,0,180 0.015,0,180" "0,0,180 0,0,200" \
         RAYON_NUM_THREADS=1 timeout "$LIMIT" "$BIN" plan --init="$1" --goal="$2" --mu "$mu" \
             >/dev/null 2>&1
         rc=$?
-        secs=$(echo "$(date +%s.%N) - $start" | bc)
+        secs=$(awk "BEGIN { print $(date +%s.%N) - $start }")
         runs=$((runs + 1))
         if [ "$rc" -eq 124 ]; then
             late=$((late + 1))
