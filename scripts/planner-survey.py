@@ -89,10 +89,16 @@ def main():
                 refine_iterations=plan["refine_iterations"],
                 status=plan["status"],
             )
-            # the μ ± 5 % and normal-force ± 5 % forward checks that could not be integrated
-            row["sensitivity_failed"] = [
-                k for k, v in plan["sensitivity"].items() if isinstance(v, dict) and "failed" in v
-            ]
+            # the μ ± 5 % and normal-force ± 5 % forward checks that could not be integrated,
+            # and of them those where the perturbed world's plate left the pinch (γ > γ_max,
+            # eq. 38: an outcome of the physics, not a failure of the integration)
+            failed = {
+                k: v["failed"]
+                for k, v in plan["sensitivity"].items()
+                if isinstance(v, dict) and "failed" in v
+            }
+            row["sensitivity_failed"] = list(failed)
+            row["sensitivity_left_pinch"] = [k for k, v in failed.items() if "gamma_max" in v]
         else:
             row["returncode"] = run.returncode
             err = [l for l in run.stderr.splitlines() if l.startswith("error")]
@@ -108,7 +114,9 @@ def main():
         f"median T_total {statistics.median(r['t_total'] for r in planned):.3f} s; "
         f"CPU {sum(r['cpu_s'] for r in results):.1f} s; "
         f"{sum(len(r['sensitivity_failed']) for r in planned)} of {4 * len(planned)} "
-        "sensitivity runs failed"
+        "sensitivity runs failed, "
+        f"{sum(len(r.get('sensitivity_left_pinch', [])) for r in planned)} of them because the "
+        "plate left the pinch (gamma > gamma_max)"
     )
     # how the returned plans' SQPs ended: converged, stalled, or at the iteration cap (the
     # refinement's, mostly: a feasible plan that was still improving)
