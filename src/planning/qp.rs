@@ -35,20 +35,24 @@ pub(crate) struct DenseQp {
     pub b: DVector<f64>,
 }
 
-/// The nonzeros of `m` (of its upper triangle if `upper`) in compressed-column form.
+/// The nonzeros of `m` (of its upper triangle if `upper`) in compressed-column form, read
+/// column by column (so already in the sorted order clarabel keeps).
 #[cfg(not(feature = "quadprog"))]
 fn csc(m: &DMatrix<f64>, upper: bool) -> clarabel::algebra::CscMatrix<f64> {
-    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            if (!upper || i <= j) && m[(i, j)] != 0.0 {
+    let mut colptr = Vec::with_capacity(m.ncols() + 1);
+    let (mut rows, mut vals) = (Vec::new(), Vec::new());
+    colptr.push(0);
+    for (j, column) in m.column_iter().enumerate() {
+        let end = if upper { (j + 1).min(m.nrows()) } else { m.nrows() };
+        for (i, &v) in column.iter().enumerate().take(end) {
+            if v != 0.0 {
                 rows.push(i);
-                cols.push(j);
-                vals.push(m[(i, j)]);
+                vals.push(v);
             }
         }
+        colptr.push(rows.len());
     }
-    clarabel::algebra::CscMatrix::new_from_triplets(m.nrows(), m.ncols(), rows, cols, vals)
+    clarabel::algebra::CscMatrix::new(m.nrows(), m.ncols(), colptr, rows, vals)
 }
 
 /// The solution `x` and the rows' multipliers `z`.
