@@ -2,7 +2,7 @@
 # Does every plan request return? Six regrasps (the four benchmark cases of benches/planner.rs
 # and two of the survey's) at eight friction coefficients, each on one thread under a time
 # limit; prints each run's wall time and how many ran past the limit (exit 1 if any did).
-# Written for the `quadprog` feature, whose solver has no iteration limit (README, "The
+# Written for the `quadprog` feature, whose solver has no iteration limit (docs/planner.md, "The
 # `quadprog` feature"):
 #
 #   cargo build --release --features quadprog && cp target/release/slidegrasp /tmp/sg-qp

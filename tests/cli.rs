@@ -462,7 +462,7 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     // At matched friction the plan lands closer than the forward model says it would in a
     // world 5 % off (its own sensitivity, 2.68-2.93 mm): MuJoCo's pads slide within 2 % of
     // μ_true (tests/testbed.rs). Measured 1.26 mm, T1 on a control tick (1.28 mm on session
-    // 6's plan, 2.48 mm on session 4's, with T1 inside a tick; README, "Control ticks").
+    // 6's plan, 2.48 mm on session 4's, with T1 inside a tick; docs/scenarios.md, "Control ticks").
     let sens = &planned["sensitivity"];
     let band = sens["mu_minus"]["error_mm"]
         .as_f64()

@@ -179,8 +179,8 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // it, which moves the slip onset: the same plan unaligned (T₁ 0.37 of a tick past one)
     // misses by 3.39 mm / 0.88° (`slidegrasp plan --no-align … --out g.csv`, `slidegrasp
     // simulate --plan g.csv`), beyond this test's bound; shifted through a whole tick the
-    // miss runs 2.49-3.41 mm / 0.13-0.90°, least with T₁ on the tick (README, "Control ticks").
-    // This test prints its figures: `cargo test --release --test testbed one_shot --
+    // miss runs 2.49-3.41 mm / 0.13-0.90°, least with T₁ on the tick (docs/scenarios.md, "Control
+    // ticks"). This test prints its figures: `cargo test --release --test testbed one_shot --
     // --nocapture`.
     let req = PlanRequest::section_ix_a();
     let p = plan(&req).unwrap();

@@ -26,7 +26,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
 /// start. If that start fails, the cold starts follow as in [`plan`]. For a neighbour (a grasp
 /// a few mm or degrees away, μ a few per cent off) it takes a fraction of the iterations,
 /// mostly to the same plan; from a distant one it may end at a worse local optimum than the
-/// cold starts would (README, "Warm starts").
+/// cold starts would (docs/planner.md, "Warm starts").
 pub fn plan_warm(req: &PlanRequest, warm: &WarmStart) -> Result<Plan> {
     plan_from(req, Some(warm))
 }

@@ -329,8 +329,8 @@ impl<'a> Problem<'a> {
         let f = o.effort_weight * effort
             + match o.objective {
                 Objective::Time => total,
-                // to first order a friction error moves the final grasp ∝ T₂² (README); the
-                // sticking phases only break ties (a weight of 1/20 let them outweigh the
+                // to first order a friction error moves the final grasp ∝ T₂² (docs/planner.md);
+                // the sticking phases only break ties (a weight of 1/20 let them outweigh the
                 // slide: the translation's T₂ ended 0.093 s instead of 0.087 s)
                 Objective::Robust => vars.t2 + 0.002 * (vars.t1 + vars.t3),
             };

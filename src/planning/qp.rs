@@ -6,7 +6,7 @@
 //! [`crate::friction::Accuracy::Subproblem`]). With the cargo feature `quadprog`, the
 //! Goldfarb–Idnani dual active-set method of the `quadprog` crate does: a dense method for
 //! the SQP's 15 (+ elastic) variables and ~50 rows, each QP about 6× fewer instructions than
-//! clarabel's (README, "Speed"). That crate is GPL-2.0, so the feature is off by default: a
+//! clarabel's (docs/speed.md). That crate is GPL-2.0, so the feature is off by default: a
 //! build with it is a GPL-2.0 work. The method needs P strictly convex, so it solves with
 //! `P + εI`, `ε = 10⁻⁸ max(1, ‖q‖∞)` (the elastic slacks have no curvature of their own).
 //!

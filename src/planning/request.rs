@@ -34,7 +34,7 @@ pub struct PlannerOptions {
     /// Segments of each phase aggregated separately (≥ 3: the first and the last sample
     /// each alone, the interior split evenly). One aggregate per phase switches its worst
     /// sample between the phase's ends, where the gradients differ most, and that kink
-    /// caps the SQP's steps; four segments plan more regrasps, and shorter ones (README,
+    /// caps the SQP's steps; four segments plan more regrasps, and shorter ones (docs/planner.md,
     /// "Planner survey").
     pub segments: usize,
     /// Constraint samples per phase.
@@ -48,8 +48,8 @@ pub struct PlannerOptions {
     /// Start the samples with a rest ([`Plan::lead_in`](super::Plan::lead_in), less than one
     /// sample interval) so that T₁ falls on a sample instant. A controller ticking at `rate`
     /// then switches the hand's acceleration to the slide's exactly at T₁; inside a tick, the
-    /// switch is smeared over the tick and the miss depends on where in it T₁ falls (README,
-    /// "Control ticks").
+    /// switch is smeared over the tick and the miss depends on where in it T₁ falls
+    /// (docs/scenarios.md, "Control ticks").
     pub align_slide_start: bool,
     /// Relative perturbation for the μ and normal-force sensitivity (0.05 = ±5 %).
     pub sensitivity_delta: f64,

@@ -87,8 +87,8 @@ pub struct SqpOptions {
     /// rows vary with the object's heading at second derivatives of ~10³ per scaled unit²),
     /// a step along them that gains objective also gains a second-order violation, a
     /// monotone test rejects it and the trust region creeps at 10⁻³; the next step's
-    /// linearization removes that violation. With 3 the survey's plans are shorter (README,
-    /// "Planner survey").
+    /// linearization removes that violation. With 3 the survey's plans are shorter
+    /// (docs/planner.md, "Planner survey").
     pub nonmonotone: usize,
 }
 
@@ -409,8 +409,8 @@ pub fn solve_warm(
                     // p's own region, then, if that step is rejected too, in the halved one
                     // the next iteration gets either way. Until session 13 only the halved
                     // one was tried, so a correction could keep half the step at most. On the
-                    // survey (README) the 48 plans now take 0.91× the instructions and come
-                    // out 0.98× as long (geometric means; single plans 0.68-1.17×); p's own
+                    // survey (docs/planner.md) the 48 plans now take 0.91× the instructions and
+                    // come out 0.98× as long (geometric means; single plans 0.68-1.17×); p's own
                     // region alone did as well on average but single plans came out
                     // 0.60-1.35× as long, the 15 mm translation benchmark 1.35×.
                     let c_soc = &c_new - &jac * &p;

@@ -33,7 +33,7 @@ pub enum PadModel {
     Patch,
 }
 
-/// MuJoCo steps the testbed accepts (s): at most 1 ms (the README's accuracy figures), at
+/// MuJoCo steps the testbed accepts (s): at most 1 ms (docs/scenarios.md, "MuJoCo's step"), at
 /// least 10 µs (a second of motion is then 10⁵ steps; a scenario at 10⁻⁹ s ran past a
 /// two-minute timeout).
 pub const TIMESTEP_RANGE: (f64, f64) = (1e-5, 1e-3);
