@@ -43,7 +43,11 @@ fn csc(m: &DMatrix<f64>, upper: bool) -> clarabel::algebra::CscMatrix<f64> {
     let (mut rows, mut vals) = (Vec::new(), Vec::new());
     colptr.push(0);
     for (j, column) in m.column_iter().enumerate() {
-        let end = if upper { (j + 1).min(m.nrows()) } else { m.nrows() };
+        let end = if upper {
+            (j + 1).min(m.nrows())
+        } else {
+            m.nrows()
+        };
         for (i, &v) in column.iter().enumerate().take(end) {
             if v != 0.0 {
                 rows.push(i);
