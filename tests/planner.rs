@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use slidegrasp::Error;
 use slidegrasp::arm::ArmConfig;
 use slidegrasp::pinch::PinchParams;
+use slidegrasp::planning::sqp::SqpStatus;
 use slidegrasp::planning::{
     CoarseSearch, Phase, Plan, PlanRequest, PlannerOptions, plan, plan_warm,
 };
@@ -40,6 +41,8 @@ fn checked_plan(req: &PlanRequest) -> Plan {
 
 /// Checks a plan of `req` as [`checked_plan`] does.
 fn checked(req: &PlanRequest, p: Plan) -> Plan {
+    // a returned plan is feasible, and its SQP status says so
+    assert_ne!(p.status, SqpStatus::Infeasible, "{:?}", p.vars);
     let cfg = &req.arm;
     // dense 500 Hz samples cover the lead-in rest and the whole motion, and T₁ is a sample
     let total = p.vars.t1 + p.vars.t2 + p.vars.t3;
@@ -167,6 +170,20 @@ fn a_warm_start_plans_a_neighbour_in_fewer_iterations_and_falls_back_when_it_fai
     let fell_back = checked(&high, plan_warm(&high, &warm).unwrap());
     assert_eq!(fell_back.starts, cold.starts + 1);
     assert_eq!(fell_back.vars.to_vec(), cold.vars.to_vec());
+}
+
+#[test]
+fn a_plan_whose_refinement_broke_down_after_a_feasible_point_reports_it_stalled() {
+    // warm from §IX-A's plan, this 10 mm correction's refinement finds a feasible point, then
+    // collapses its trust region outside the constraints; the answer is that feasible point
+    // (measured: 68 + 43 iterations, T 0.159 s), which was labelled `infeasible`
+    let warm = checked_plan(&request(REPOS.0, REPOS.1, 0.16)).warm_start();
+    let req = request([0.0044, 0.0094, 181.31], REPOS.1, 0.16);
+    let p = plan_warm(&req, &warm).unwrap();
+    assert_eq!(p.status, SqpStatus::Stalled);
+    // (not `checked`: a 10 mm correction misses by under 1 mm at ±5 % μ)
+    assert!(p.max_joint_ratio.iter().all(|&r| r <= 1.0 + 1e-6));
+    assert!(p.forward.error_mm < 0.1 && p.forward.error_deg < 0.1);
 }
 
 #[test]

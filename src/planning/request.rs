@@ -82,7 +82,11 @@ pub struct CoarseSearch {
     pub slide_intervals: usize,
     /// SQP iterations of the refinement on the full problem; while it ends infeasible there,
     /// it is repeated (at least 10 iterations a round), up to the search's iteration limit,
-    /// before the plan is declared infeasible.
+    /// before the plan is declared infeasible. Default 150, the SQP's own limit, so that a
+    /// refinement ends converged or stalled: at 30 (until session 16) 20 of the survey's 48
+    /// plans ended at the cap, still improving; refined to the end they are 0.80-1.00× as
+    /// long (geometric mean of all 48 0.983×, none longer) for 1.09× the instructions per
+    /// plan (docs/planner.md, "Planner survey").
     pub refine_iterations: usize,
 }
 
@@ -91,7 +95,7 @@ impl Default for CoarseSearch {
         Self {
             samples_per_phase: 10,
             slide_intervals: 50,
-            refine_iterations: 30,
+            refine_iterations: 150,
         }
     }
 }
