@@ -507,23 +507,20 @@ pub fn solve_warm(
         }
     }
     match best_feasible {
-        Some(b) if violation(&cur.c) > opts.feasibility_tol || b.f < cur.f => {
-            // a run that broke down outside the constraints (the region collapsed, or the
-            // violation stalled) after it had found a feasible point answers with that point,
-            // from which it made no further progress: stalled, not infeasible (a refinement of
-            // session 16's, warm from §IX-A's plan to the grasp 0.0044, 0.0094, 181.31°,
-            // returned a feasible plan labelled infeasible)
-            if status == SqpStatus::Infeasible {
-                status = SqpStatus::Stalled;
-            }
-            cur = b
-        }
+        Some(b) if violation(&cur.c) > opts.feasibility_tol || b.f < cur.f => cur = b,
         None if violation(&cur.c) > opts.abandon_violation
             && violation(&least_violating.c) < violation(&cur.c) =>
         {
             cur = least_violating
         }
         _ => {}
+    }
+    // The status describes the answer: a run that broke down (its region collapsed, or its
+    // violation stalled) answering with a feasible point made no further progress from it,
+    // so it stalled. Labelled by how the loop ended, a feasible plan came out `infeasible`
+    // (session 16, tests/planner.rs).
+    if status == SqpStatus::Infeasible && violation(&cur.c) <= opts.feasibility_tol {
+        status = SqpStatus::Stalled;
     }
     let binding = (0..m)
         .max_by(|&a, &b| cur.c[a].total_cmp(&cur.c[b]))
