@@ -43,11 +43,8 @@ fn csc(m: &DMatrix<f64>, upper: bool) -> clarabel::algebra::CscMatrix<f64> {
     let (mut rows, mut vals) = (Vec::new(), Vec::new());
     colptr.push(0);
     for (j, column) in m.column_iter().enumerate() {
-        let end = if upper {
-            (j + 1).min(m.nrows())
-        } else {
-            m.nrows()
-        };
+        // the upper triangle: rows 0..=j (`take` stops at the column's end)
+        let end = if upper { j + 1 } else { column.len() };
         for (i, &v) in column.iter().enumerate().take(end) {
             if v != 0.0 {
                 rows.push(i);
