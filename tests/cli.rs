@@ -122,7 +122,7 @@ fn bad_input_exits_2_with_a_one_line_message() {
             &["a-o", "> a"],
         ),
         (
-            // it used to execute to an achieved displacement of 0, exit 0
+            // refused, not executed to an achieved displacement of 0 with exit 0
             &[
                 "one-dof", "--a-f", "1e300", "--a-o", "1", "--a", "0.4", "--d-goal", "0.1",
             ],
@@ -386,7 +386,7 @@ fn plan_bad_input_and_infeasible_goals() {
     let (code, _, err) = run(&["plan", "--init", "0,0,180", "--goal", "0.05,0,180"]);
     assert_eq!(code, 2);
     assert!(err.contains("goal") && err.contains("gamma_max"), "{err}");
-    // a value far from 1 is printed in exponent form (1e300 to four places used to be 306
+    // a value far from 1 is printed in exponent form (1e300 to four places would be 306
     // characters long)
     let (code, _, err) = run(&["plan", "--init", "1e300,0,180", "--goal", "0,0,180"]);
     assert_eq!(code, 2, "{err}");
@@ -410,7 +410,7 @@ fn plan_bad_input_and_infeasible_goals() {
         err.contains("no feasible plan") && err.contains("violated"),
         "{err}"
     );
-    // with --json the verdict is a JSON object as well (it used to print nothing on stdout)
+    // with --json the verdict is a JSON object on stdout as well
     let (code, out, err) = run(&[&repos_034[..], &["--json"]].concat());
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("no feasible plan"), "{err}");
@@ -461,8 +461,8 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     let e = v["final_error_mm"].as_f64().unwrap();
     // At matched friction the plan lands closer than the forward model says it would in a
     // world 5 % off (its own sensitivity, 2.68-2.93 mm): MuJoCo's pads slide within 2 % of
-    // μ_true (tests/testbed.rs). Measured 1.26 mm, T1 on a control tick (1.28 mm on session
-    // 6's plan, 2.48 mm on session 4's, with T1 inside a tick; docs/scenarios.md, "Control ticks").
+    // μ_true (tests/testbed.rs). Measured 1.26 mm with T1 on a control tick, 2.59 mm at the
+    // worst phase of T1 within a tick (docs/scenarios.md, "Control ticks").
     let sens = &planned["sensitivity"];
     let band = sens["mu_minus"]["error_mm"]
         .as_f64()

@@ -189,8 +189,8 @@ fn a_plan_whose_refinement_broke_down_after_a_feasible_point_reports_it_stalled(
 #[test]
 fn the_coarse_to_fine_search_keeps_every_check_at_full_density() {
     // Both searches end at local optima, not necessarily the same: measured T_total coarse vs
-    // full 0.393 vs 0.452 s (§IX-A), 0.245 vs 0.212 s (translation), 1.196 vs 1.248 s (mixed),
-    // before the stall stop.
+    // full 0.393 vs 0.452 s (§IX-A), 0.245 vs 0.212 s (translation), 1.196 vs 1.248 s (mixed;
+    // measured without the stall stop).
     for (init, goal) in [REPOS, TRANSLATION] {
         let req = request(init, goal, 0.16);
         let fast = checked_plan(&req);
@@ -241,9 +241,9 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
     // violating iterate; so the verdict is the violation of a motion the arm could make
     // (measured 6-34 times Table I's accelerations with clarabel, up to 192 with the
     // `quadprog` feature, whose rotation search at μ = 5 ends elsewhere), growing with μ.
-    // The starts used to begin up to 1.5 m from the base, and the verdicts said 10⁸-10¹¹.
-    // Before that, once every search broke down, it was "planner failed: no initial guess
-    // could be evaluated".
+    // Starts beginning up to 1.5 m from the base would give verdicts of 10⁸-10¹¹, and a
+    // search that breaks down everywhere "planner failed: no initial guess could be
+    // evaluated".
     for (init, goal) in [REPOS, ROTATION] {
         let verdict = |mu: f64| match plan(&request(init, goal, mu)) {
             Err(Error::Infeasible { binding, violation }) => {
@@ -261,8 +261,8 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
         e.to_string().contains("mu") && e.to_string().contains("10]"),
         "{e}"
     );
-    // 180° to −180° is a full turn of the relative path, not the same grasp (it used to be
-    // planned, to a violation of 10⁹)
+    // 180° to −180° is a full turn of the relative path, not the same grasp (planned, it
+    // ends at a violation of 10⁹)
     let e = plan(&request([0.0, 0.0, 180.0], [0.0, 0.0, -170.0], 0.16)).unwrap_err();
     assert!(
         e.to_string().contains("goal") && e.to_string().contains("190.0 deg"),
@@ -306,7 +306,7 @@ fn a_plan_that_fails_its_forward_check_is_not_returned() {
 fn an_execution_that_re_sticks_mid_slide_integrates_and_is_continuous_in_mu() {
     // The §IX-A plan at μ = 0.2 executed at μ + 5 %: the slide stops early, the grasp sticks,
     // and it slips again inside the slide where the sticking wrench leaves the limit surface
-    // smoothly. That onset used to fail ("slip cannot start or stop"), so the plan had no
+    // smoothly. That onset integrates (not "slip cannot start or stop"), so the plan has a
     // μ + 5 % sensitivity.
     use slidegrasp::dynamics::{ContactMode, HandTrajectory, IntegratorOptions, simulate};
     use slidegrasp::pinch::PinchGrasp;

@@ -177,7 +177,7 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
             "friction.mu_true",
         ),
         (
-            // refused only at plan time before, naming the planner's "mu"
+            // refused when the file is read, naming the file's key, not the planner's "mu"
             "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[friction]\nmu_plan = 50\n",
             "friction.mu_plan",
         ),

@@ -2,8 +2,8 @@
 use crate::error::{Result, check};
 
 /// The accelerations accepted (m/s², unit mass; §III's are ~1): the plan's phase times stay
-/// exact over this range (a_f / a up to 10¹²), where a_f = 10³⁰⁰ or a = 10⁻³⁰⁰ used to
-/// execute to an achieved displacement of 0 without a word.
+/// exact over this range (a_f / a up to 10¹²); a_f = 10³⁰⁰ or a = 10⁻³⁰⁰ would execute to
+/// an achieved displacement of 0 without a word.
 pub const ACCEL_RANGE: (f64, f64) = (1e-6, 1e6);
 
 /// The 1-DOF regrasp problem (unit mass, accelerations in m/s², distances in m).

@@ -59,7 +59,7 @@ impl Default for PinchParams {
 
 /// The friction coefficients the model accepts: wider than any pad material's. Far beyond it
 /// the limit-surface matrices (entries ∝ (μ f_N)⁻², eq. 44) leave f64's range (μ = 10³⁰⁰
-/// used to end in a bare "not positive definite" from the SOCP).
+/// would end in a bare "not positive definite" from the SOCP).
 pub const MU_RANGE: (f64, f64) = (1e-3, 10.0);
 
 impl PinchParams {

@@ -71,8 +71,8 @@ pub struct PlannerOptions {
 /// along curved active constraints, not by the cost of a step, so the starts are solved on the
 /// same problem sampled coarsely (about a quarter of the work per evaluation), and only the
 /// best end point is refined on the full problem, its SQP started from the search's final
-/// Hessian model ([`sqp::solve_warm`](super::sqp::solve_warm): from `I`, the §IX-A refinement
-/// took 15 iterations, now 6). The refinement enforces every constraint at the full sampling
+/// Hessian model ([`sqp::solve_warm`](super::sqp::solve_warm): the §IX-A refinement takes 6
+/// iterations from it, 15 from `I`). The refinement enforces every constraint at the full sampling
 /// density; a plan is feasible there or not returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoarseSearch {
@@ -83,8 +83,8 @@ pub struct CoarseSearch {
     /// SQP iterations of the refinement on the full problem; while it ends infeasible there,
     /// it is repeated (at least 10 iterations a round), up to the search's iteration limit,
     /// before the plan is declared infeasible. Default 150, the SQP's own limit, so that a
-    /// refinement ends converged or stalled: at 30 (until session 16) 20 of the survey's 48
-    /// plans ended at the cap, still improving; refined to the end they are 0.80-1.00× as
+    /// refinement ends converged or stalled: at a cap of 30, 20 of the survey's 48 plans end
+    /// there, still improving; refined to the end they are 0.80-1.00× as
     /// long (geometric mean of all 48 0.983×, none longer) for 1.09× the instructions per
     /// plan (docs/planner.md, "Planner survey").
     pub refine_iterations: usize,

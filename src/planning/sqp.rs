@@ -251,8 +251,8 @@ pub fn solve_warm(
     let mut best_feasible: Option<Point> = None;
     // and the iterate of least violation, the answer if none is feasible: the merit weighs
     // the violation against the objective, so the iterates of a problem without a feasible
-    // point may leave it (in a build of session 13 that returned the last iterate, a 20°
-    // rotation at μ = 1.5 ended at 222 times a limit; returning this one, at 6.2)
+    // point may leave it (returning the last iterate, a 20° rotation at μ = 1.5 ends at
+    // 222 times a limit; returning this one, at 6.2)
     let mut least_violating = cur.clone();
     let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
     // gradient and Jacobian at the current point: forward differences of the problem's
@@ -407,9 +407,9 @@ pub fn solve_warm(
                     // Second-order correction (against the Maratos effect): re-solve the QP
                     // with the linearisation shifted by the curvature seen along p, first in
                     // p's own region, then, if that step is rejected too, in the halved one
-                    // the next iteration gets either way. Until session 13 only the halved
-                    // one was tried, so a correction could keep half the step at most. On the
-                    // survey (docs/planner.md) the 48 plans now take 0.91× the instructions and
+                    // the next iteration gets either way. With only the halved one tried, a
+                    // correction could keep half the step at most; against that, on the
+                    // survey (docs/planner.md) the 48 plans take 0.91× the instructions and
                     // come out 0.98× as long (geometric means; single plans 0.68-1.17×); p's own
                     // region alone did as well on average but single plans came out
                     // 0.60-1.35× as long, the 15 mm translation benchmark 1.35×.
@@ -517,8 +517,8 @@ pub fn solve_warm(
     }
     // The status describes the answer: a run that broke down (its region collapsed, or its
     // violation stalled) answering with a feasible point made no further progress from it,
-    // so it stalled. Labelled by how the loop ended, a feasible plan came out `infeasible`
-    // (session 16, tests/planner.rs).
+    // so it stalled. Labelled by how the loop ended, a feasible plan would come out
+    // `infeasible` (tests/planner.rs asserts that no returned plan does).
     if status == SqpStatus::Infeasible && violation(&cur.c) <= opts.feasibility_tol {
         status = SqpStatus::Stalled;
     }

@@ -246,7 +246,7 @@ impl Testbed {
 }
 
 /// The longest rest before or after the motion (s): each is simulated and recorded step by
-/// step (a settle of 10⁹ s used to abort on allocating its samples).
+/// step (a settle of 10⁹ s would abort on allocating its samples).
 pub const MAX_REST: f64 = 10.0;
 
 /// How to execute.
