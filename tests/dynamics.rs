@@ -348,8 +348,8 @@ fn slip_onset_newton_matches_the_projection_socp() {
 #[test]
 fn a_wrench_grazing_the_limit_surface_slips_along_its_normal() {
     // A smooth slip onset is found by bisection, where s(w) exceeds 1 by ~1e-13. The onset
-    // there was round-off in an arbitrary direction (slip turned back within any step and
-    // the integration failed); it must be the limit of the onsets further out.
+    // there, taken as it comes, is round-off in an arbitrary direction (slip turns back within
+    // any step and the integration fails); it must be the limit of the onsets further out.
     let model = pinch(0.16);
     let m = model.mass_matrix();
     let mut rng = Rng::new(29);

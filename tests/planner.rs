@@ -176,7 +176,7 @@ fn a_warm_start_plans_a_neighbour_in_fewer_iterations_and_falls_back_when_it_fai
 fn a_plan_whose_refinement_broke_down_after_a_feasible_point_reports_it_stalled() {
     // warm from §IX-A's plan, this 10 mm correction's refinement finds a feasible point, then
     // collapses its trust region outside the constraints; the answer is that feasible point
-    // (measured: 68 + 43 iterations, T 0.159 s), which was labelled `infeasible`
+    // (measured: 68 + 43 iterations, T 0.159 s), labelled `stalled`, not `infeasible`
     let warm = checked_plan(&request(REPOS.0, REPOS.1, 0.16)).warm_start();
     let req = request([0.0044, 0.0094, 181.31], REPOS.1, 0.16);
     let p = plan_warm(&req, &warm).unwrap();
