@@ -13,6 +13,7 @@
 //! | [`planning`] | §VII, §IX-A: the three-phase planner (15 variables, SQP) |
 //! | [`scenario`] | §IX-B: the closed loop, μ estimation, scenario files |
 //! | [`simulation`] | §IX in MuJoCo: the MJCF testbed and plan execution |
+//! | [`feedback`] | §X problem 5: in-motion sensing, a force-controlled finger, slide feedback |
 //! | [`recording`] | Rerun recordings of the loop (an observer) |
 //! | [`cli`] | the `slidegrasp` command line |
 #![warn(missing_docs)]
@@ -21,6 +22,7 @@ pub mod arm;
 pub mod cli;
 pub mod dynamics;
 pub mod error;
+pub mod feedback;
 pub mod friction;
 pub mod one_dof;
 pub mod pinch;

@@ -37,12 +37,27 @@
 //! s = -7.0
 //! a = 0.0254
 //! c = 0.63
+//! actuation = "spring"  # or "force": the top pad's force commanded (feedback "grip")
+//! force_min_n = 0.5     # the force finger's range (N) ...
+//! force_max_n = 5.0
+//! force_bandwidth_hz = 50.0  # ... and its first-order lag
+//! [sensing]             # the plate in the hand, measured during the motion
+//! rate_hz = 250.0       # 50-10000
+//! latency_ms = 4.0      # 0-100; the noise is [noise] vision_mm
+//! [feedback]
+//! mode = "none"         # "hand", "grip", "hand+grip" (grip needs actuation = "force")
+//! bandwidth_hz = 8.0    # the corrected relative motion's natural frequency
+//! reserve = 0.15        # Table I acceleration the plan leaves to the hand (0.15 in the
+//!                       # hand modes, 0 otherwise)
 //! ```
 use nalgebra::Vector3;
 use serde::Deserialize;
 
 use crate::arm::ArmConfig;
 use crate::error::{Error, Result, check};
+use crate::feedback::{
+    Actuation, ActuationKind, FeedbackMode, FeedbackOptions, Sensing, default_reserve,
+};
 use crate::pinch::PinchParams;
 use crate::planning::{Objective, PlanRequest, PlannerOptions};
 use crate::simulation::{ExecutionOptions, PadModel};
@@ -175,17 +190,61 @@ struct GripperSection {
     s: f64,
     a: f64,
     c: f64,
+    actuation: ActuationKind,
+    force_min_n: f64,
+    force_max_n: f64,
+    force_bandwidth_hz: f64,
 }
 
 impl Default for GripperSection {
     fn default() -> Self {
         let p = PinchParams::default();
+        let a = Actuation::default();
         Self {
             l: p.l,
             l_s: p.l_s,
             s: p.s,
             a: p.a,
             c: p.c,
+            actuation: a.kind,
+            force_min_n: a.force_min_n,
+            force_max_n: a.force_max_n,
+            force_bandwidth_hz: a.force_bandwidth_hz,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct SensingSection {
+    rate_hz: f64,
+    latency_ms: f64,
+}
+
+impl Default for SensingSection {
+    fn default() -> Self {
+        let s = Sensing::default();
+        Self {
+            rate_hz: s.rate_hz,
+            latency_ms: s.latency_ms,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct FeedbackSection {
+    mode: FeedbackMode,
+    bandwidth_hz: f64,
+    reserve: Option<f64>,
+}
+
+impl Default for FeedbackSection {
+    fn default() -> Self {
+        Self {
+            mode: FeedbackMode::None,
+            bandwidth_hz: FeedbackOptions::default().bandwidth_hz,
+            reserve: None,
         }
     }
 }
@@ -246,6 +305,10 @@ struct File {
     arm: ArmConfig,
     #[serde(default)]
     batch: BatchSection,
+    #[serde(default)]
+    sensing: SensingSection,
+    #[serde(default)]
+    feedback: FeedbackSection,
 }
 
 fn default_seed() -> u64 {
@@ -298,6 +361,192 @@ pub struct Scenario {
     pub arm: ArmConfig,
     /// Repeatability settings (used by `batch`).
     pub batch: BatchSettings,
+    /// In-motion sensing, actuation and feedback.
+    pub feedback: FeedbackOptions,
+}
+
+impl File {
+    /// The file's sections, not yet validated.
+    fn parse(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| Error::InvalidInput {
+            field: "scenario".into(),
+            // toml's report quotes the offending line (so the key); keep it on one line
+            value: e
+                .to_string()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" "),
+            limit: "valid TOML for the schema in the README".into(),
+        })
+    }
+
+    /// The grasps finite, μ within range, the loop's, the noise's and the planner's settings.
+    fn check_loop_and_planner(&self) -> Result<()> {
+        for (i, v) in self
+            .grasp
+            .initial
+            .iter()
+            .chain(&self.grasp.goal)
+            .enumerate()
+        {
+            check::finite(if i < 3 { "grasp.initial" } else { "grasp.goal" }, *v)?;
+        }
+        let (lo, hi) = crate::pinch::MU_RANGE;
+        check::within("friction.mu_plan", self.friction.mu_plan, lo, hi)?;
+        check::within("friction.mu_true", self.friction.mu_true, lo, hi)?;
+        if self.loop_.max_iterations == 0 {
+            return Err(key_err("loop.max_iterations", 0.0, ">= 1"));
+        }
+        check::positive("loop.tolerance_mm", self.loop_.tolerance_mm)?;
+        check::positive("loop.tolerance_deg", self.loop_.tolerance_deg)?;
+        check::non_negative("noise.vision_mm", self.noise.vision_mm)?;
+        check::non_negative("planner.margin", self.planner.margin)?;
+        if self.planner.margin >= 1.0 {
+            return Err(key_err("planner.margin", self.planner.margin, "< 1"));
+        }
+        check::positive("planner.rate", self.planner.rate)?;
+        // the plan's T₁ falls on one of its samples (`align_slide_start`), and that sample
+        // must be a control tick
+        let control = ExecutionOptions::default().control_rate;
+        let per_sample = control / self.planner.rate;
+        if !check::is_whole(per_sample) {
+            return Err(key_err(
+                "planner.rate",
+                self.planner.rate,
+                &format!(
+                    "{control} Hz / k for a whole k (every plan sample a control tick, so T1 \
+                     falls on one)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The simulation's step (a whole number per control tick), gains and rests.
+    fn check_simulation(&self) -> Result<()> {
+        let control = ExecutionOptions::default().control_rate;
+        let (lo, hi) = crate::simulation::TIMESTEP_RANGE;
+        check::within("simulation.timestep", self.simulation.timestep, lo, hi)?;
+        // the control tick (500 Hz) is a whole number of steps
+        let tick = 1.0 / control;
+        if !check::is_whole(tick / self.simulation.timestep) {
+            return Err(key_err(
+                "simulation.timestep",
+                self.simulation.timestep,
+                &format!("{tick} s / k for a whole k (the control tick in whole steps)"),
+            ));
+        }
+        check::positive("simulation.kp", self.simulation.kp)?;
+        check::non_negative("simulation.kd", self.simulation.kd)?;
+        let rest = crate::simulation::MAX_REST;
+        check::within("simulation.settle", self.simulation.settle, 0.0, rest)?;
+        check::within("simulation.hold", self.simulation.hold, 0.0, rest)?;
+        Ok(())
+    }
+
+    /// The batch's trials and spreads.
+    fn check_batch(&self) -> Result<()> {
+        if self.batch.trials == 0 {
+            return Err(key_err("batch.trials", 0.0, ">= 1"));
+        }
+        check::non_negative("batch.spread_mm", self.batch.spread_mm)?;
+        check::non_negative("batch.spread_deg", self.batch.spread_deg)?;
+        Ok(())
+    }
+
+    /// The object's mass, inertia and tilt, the gripper's geometry and spring.
+    fn check_object_and_gripper(&self) -> Result<()> {
+        check::positive("object.m", self.object.m)?;
+        check::positive("object.inertia", self.object.inertia)?;
+        check::finite("object.alpha_deg", self.object.alpha_deg)?;
+        if self.object.alpha_deg.abs() >= 90.0 {
+            return Err(key_err(
+                "object.alpha_deg",
+                self.object.alpha_deg,
+                "within (-90, 90) degrees",
+            ));
+        }
+        check::positive("gripper.l", self.gripper.l)?;
+        check::positive("gripper.l_s", self.gripper.l_s)?;
+        check::positive("gripper.a", self.gripper.a)?;
+        check::positive("gripper.c", self.gripper.c)?;
+        check::finite("gripper.s", self.gripper.s)?;
+        if self.gripper.s >= 0.0 {
+            return Err(key_err(
+                "gripper.s",
+                self.gripper.s,
+                "< 0 N (the spring presses)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The pinch of the object and gripper sections, at μ_plan.
+    fn pinch(&self) -> PinchParams {
+        PinchParams {
+            m: self.object.m,
+            inertia: self.object.inertia,
+            alpha: self.object.alpha_deg.to_radians(),
+            l: self.gripper.l,
+            l_s: self.gripper.l_s,
+            s: self.gripper.s,
+            a: self.gripper.a,
+            c: self.gripper.c,
+            mu: self.friction.mu_plan,
+            ..PinchParams::default()
+        }
+    }
+
+    /// Both grasps within the pinch's reach, `gamma <= gamma_max` (eq. 38).
+    fn check_grasps_within_reach(&self, pinch: &PinchParams) -> Result<()> {
+        let gmax = pinch.gamma_max();
+        for (key, p) in [
+            ("grasp.initial", self.grasp.initial),
+            ("grasp.goal", self.grasp.goal),
+        ] {
+            let g = p[0].hypot(p[1]);
+            if g > gmax {
+                return Err(Error::InvalidInput {
+                    field: key.into(),
+                    value: format!("{p:?} (gamma = {} m)", check::show(g, Some(4))),
+                    limit: format!("gamma <= gamma_max = {gmax:.4} m (eq. 38)"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A refusal of the pinch's parameters ([`PinchParams::validate`], which names its own
+/// fields) with the scenario key that sets the field: the spring force `s`, say, is
+/// `gripper.s`, refused when the object's weight leaves the bottom pad no load.
+fn pinch_key(e: Error) -> Error {
+    const KEYS: [(&str, &str); 9] = [
+        ("m", "object.m"),
+        ("inertia", "object.inertia"),
+        ("alpha", "object.alpha_deg"),
+        ("l", "gripper.l"),
+        ("l_s", "gripper.l_s"),
+        ("s", "gripper.s"),
+        ("a", "gripper.a"),
+        ("c", "gripper.c"),
+        ("mu", "friction.mu_plan"),
+    ];
+    match e {
+        Error::InvalidInput {
+            field,
+            value,
+            limit,
+        } => Error::InvalidInput {
+            field: KEYS
+                .iter()
+                .find(|(k, _)| *k == field)
+                .map_or(field, |(_, key)| key.to_string()),
+            value,
+            limit,
+        },
+        e => e,
+    }
 }
 
 fn key_err(key: &str, value: f64, limit: &str) -> Error {
@@ -312,11 +561,16 @@ impl Scenario {
     /// The planning request of one loop iteration: from grasp `r_init` to the goal, at `mu`,
     /// with the scenario's arm, object and planner settings.
     pub fn plan_request(&self, r_init: Vector3<f64>, mu: f64) -> PlanRequest {
+        let mut arm = self.arm.clone();
+        // the plan leaves the feedback's reserve of Table I's accelerations unused
+        for a in &mut arm.qdd_max {
+            *a *= 1.0 - self.feedback.reserve;
+        }
         PlanRequest {
             r_init,
             r_goal: self.goal,
             params: PinchParams { mu, ..self.pinch },
-            arm: self.arm.clone(),
+            arm,
             options: PlannerOptions {
                 objective: self.objective,
                 margin: self.margin,
@@ -328,120 +582,38 @@ impl Scenario {
 
     /// Parses and validates TOML text; `name` is used unless the file names itself.
     pub fn from_toml(text: &str, name: &str) -> Result<Self> {
-        let f: File = toml::from_str(text).map_err(|e| Error::InvalidInput {
-            field: "scenario".into(),
-            // toml's report quotes the offending line (so the key); keep it on one line
-            value: e
-                .to_string()
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" "),
-            limit: "valid TOML for the schema in the README".into(),
-        })?;
-        for (i, v) in f.grasp.initial.iter().chain(&f.grasp.goal).enumerate() {
-            check::finite(if i < 3 { "grasp.initial" } else { "grasp.goal" }, *v)?;
-        }
-        let (lo, hi) = crate::pinch::MU_RANGE;
-        check::within("friction.mu_plan", f.friction.mu_plan, lo, hi)?;
-        check::within("friction.mu_true", f.friction.mu_true, lo, hi)?;
-        if f.loop_.max_iterations == 0 {
-            return Err(key_err("loop.max_iterations", 0.0, ">= 1"));
-        }
-        check::positive("loop.tolerance_mm", f.loop_.tolerance_mm)?;
-        check::positive("loop.tolerance_deg", f.loop_.tolerance_deg)?;
-        check::non_negative("noise.vision_mm", f.noise.vision_mm)?;
-        check::non_negative("planner.margin", f.planner.margin)?;
-        if f.planner.margin >= 1.0 {
-            return Err(key_err("planner.margin", f.planner.margin, "< 1"));
-        }
-        check::positive("planner.rate", f.planner.rate)?;
-        // the plan's T₁ falls on one of its samples (`align_slide_start`), and that sample
-        // must be a control tick
-        let control = ExecutionOptions::default().control_rate;
-        let per_sample = control / f.planner.rate;
-        if !check::is_whole(per_sample) {
-            return Err(key_err(
-                "planner.rate",
-                f.planner.rate,
-                &format!(
-                    "{control} Hz / k for a whole k (every plan sample a control tick, so T1 \
-                     falls on one)"
-                ),
-            ));
-        }
-        let (lo, hi) = crate::simulation::TIMESTEP_RANGE;
-        check::within("simulation.timestep", f.simulation.timestep, lo, hi)?;
-        // the control tick (500 Hz) is a whole number of steps
-        let tick = 1.0 / control;
-        if !check::is_whole(tick / f.simulation.timestep) {
-            return Err(key_err(
-                "simulation.timestep",
-                f.simulation.timestep,
-                &format!("{tick} s / k for a whole k (the control tick in whole steps)"),
-            ));
-        }
-        check::positive("simulation.kp", f.simulation.kp)?;
-        check::non_negative("simulation.kd", f.simulation.kd)?;
-        let rest = crate::simulation::MAX_REST;
-        check::within("simulation.settle", f.simulation.settle, 0.0, rest)?;
-        check::within("simulation.hold", f.simulation.hold, 0.0, rest)?;
-        if f.batch.trials == 0 {
-            return Err(key_err("batch.trials", 0.0, ">= 1"));
-        }
-        check::non_negative("batch.spread_mm", f.batch.spread_mm)?;
-        check::non_negative("batch.spread_deg", f.batch.spread_deg)?;
-        check::positive("object.m", f.object.m)?;
-        check::positive("object.inertia", f.object.inertia)?;
-        check::finite("object.alpha_deg", f.object.alpha_deg)?;
-        if f.object.alpha_deg.abs() >= 90.0 {
-            return Err(key_err(
-                "object.alpha_deg",
-                f.object.alpha_deg,
-                "within (-90, 90) degrees",
-            ));
-        }
-        check::positive("gripper.l", f.gripper.l)?;
-        check::positive("gripper.l_s", f.gripper.l_s)?;
-        check::positive("gripper.a", f.gripper.a)?;
-        check::positive("gripper.c", f.gripper.c)?;
-        check::finite("gripper.s", f.gripper.s)?;
-        if f.gripper.s >= 0.0 {
-            return Err(key_err(
-                "gripper.s",
-                f.gripper.s,
-                "< 0 N (the spring presses)",
-            ));
-        }
-        let pinch = PinchParams {
-            m: f.object.m,
-            inertia: f.object.inertia,
-            alpha: f.object.alpha_deg.to_radians(),
-            l: f.gripper.l,
-            l_s: f.gripper.l_s,
-            s: f.gripper.s,
-            a: f.gripper.a,
-            c: f.gripper.c,
-            mu: f.friction.mu_plan,
-            ..PinchParams::default()
-        };
-        pinch.validate()?;
+        let f = File::parse(text)?;
+        f.check_loop_and_planner()?;
+        f.check_simulation()?;
+        f.check_batch()?;
+        f.check_object_and_gripper()?;
+        let pinch = f.pinch();
+        pinch.validate().map_err(pinch_key)?;
         f.arm.validate()?;
+        f.check_grasps_within_reach(&pinch)?;
         let pose = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2].to_radians());
-        let gmax = pinch.gamma_max();
-        for (key, p) in [
-            ("grasp.initial", f.grasp.initial),
-            ("grasp.goal", f.grasp.goal),
-        ] {
-            let g = p[0].hypot(p[1]);
-            if g > gmax {
-                return Err(Error::InvalidInput {
-                    field: key.into(),
-                    value: format!("{p:?} (gamma = {} m)", check::show(g, Some(4))),
-                    limit: format!("gamma <= gamma_max = {gmax:.4} m (eq. 38)"),
-                });
-            }
-        }
+        let feedback = FeedbackOptions {
+            mode: f.feedback.mode,
+            bandwidth_hz: f.feedback.bandwidth_hz,
+            reserve: f
+                .feedback
+                .reserve
+                .unwrap_or_else(|| default_reserve(f.feedback.mode)),
+            sensing: Sensing {
+                rate_hz: f.sensing.rate_hz,
+                latency_ms: f.sensing.latency_ms,
+                vision_mm: f.noise.vision_mm,
+            },
+            actuation: Actuation {
+                kind: f.gripper.actuation,
+                force_min_n: f.gripper.force_min_n,
+                force_max_n: f.gripper.force_max_n,
+                force_bandwidth_hz: f.gripper.force_bandwidth_hz,
+            },
+        };
+        feedback.validate()?;
         Ok(Self {
+            feedback,
             name: f.name.unwrap_or_else(|| name.to_string()),
             seed: f.seed,
             initial: pose(f.grasp.initial),

@@ -8,9 +8,11 @@ use super::config::{Estimator, Scenario};
 use super::estimate::{MuEstimate, estimate_mu};
 use crate::arm::Planar3R;
 use crate::error::{Error, Result};
+use crate::feedback::{FeedbackMode, FeedbackSummary, SlideReference};
 use crate::planning::{Plan, WarmStart, plan, plan_warm};
 use crate::simulation::{
-    ExecutionOptions, ExecutionReport, JointReference, Testbed, TestbedParams, execute_from,
+    ExecutionOptions, ExecutionReport, FeedbackSetup, JointReference, Testbed, TestbedParams,
+    execute_with_feedback,
 };
 
 /// One plan-execute-measure iteration.
@@ -46,6 +48,9 @@ pub struct IterationRecord {
     pub sim_ms: f64,
     /// Estimation time (ms).
     pub estimate_ms: f64,
+    /// What the in-motion feedback did (absent in mode `none`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<FeedbackSummary>,
 }
 
 /// How a scenario ended.
@@ -139,6 +144,7 @@ pub fn run_warm(
         mu_true: s.mu_true,
         arm: s.arm.clone(),
         timestep: s.timestep,
+        pad_model: s.pad_model,
         ..TestbedParams::default()
     };
     let mut testbed = Testbed::new(&world)?;
@@ -202,11 +208,25 @@ pub fn run_warm(
             seed: s.seed.wrapping_add(k as u64),
             ..ExecutionOptions::default()
         };
-        let exec = execute_from(&mut testbed, &reference, &opts, &r_true)?;
+        let feedback = (s.feedback.mode != FeedbackMode::None).then(|| FeedbackSetup {
+            reference: SlideReference::from_plan(&p, s.timestep),
+            options: s.feedback,
+            // the in-motion camera's own noise stream
+            seed: opts.seed ^ 0x9e37_79b9_7f4a_7c15,
+        });
+        let exec =
+            execute_with_feedback(&mut testbed, &reference, &opts, &r_true, feedback.as_ref())?;
         let r_final = Vector3::from(exec.final_r_b);
         let r_seen = Vector3::from(exec.measured_final_r_b);
         let t1 = Instant::now();
+        // a modulated grip voids the slip fit's nominal normal forces: the feedback's own
+        // estimate of μ takes its place
+        let grip_mu = exec
+            .feedback
+            .filter(|_| s.feedback.mode.grip())
+            .map(|f| f.mu_estimate);
         let estimate = match s.estimator {
+            _ if grip_mu.is_some() => None,
             Estimator::None => None,
             Estimator::Slip => {
                 let hand = exec.executed_hand(&arm)?;
@@ -230,7 +250,7 @@ pub fn run_warm(
             simulated_final: deg(&r_final),
             measured_final: deg(&r_seen),
             error: error(&r_final, &s.goal),
-            mu_estimate: estimate.map(|e| e.mu).unwrap_or(mu),
+            mu_estimate: grip_mu.or(estimate.map(|e| e.mu)).unwrap_or(mu),
             estimate,
             t: [p.vars.t1, p.vars.t2, p.vars.t3],
             sqp_iterations: [p.iterations, p.refine_iterations],
@@ -238,6 +258,7 @@ pub fn run_warm(
             plan_ms,
             sim_ms: exec.sim_ms,
             estimate_ms,
+            feedback: exec.feedback,
         };
         observer.iteration(&record, &p, &exec);
         mu = record.mu_estimate;

@@ -13,5 +13,6 @@ pub use identify::{LsProbe, identify_limit_surface};
 pub use model::{KEYFRAME_Q, PadModel, TIMESTEP_RANGE, TestbedParams};
 pub use reference::{JointReference, RefPoint};
 pub use testbed::{
-    ExecutionOptions, ExecutionReport, MAX_REST, SimSample, Testbed, execute, execute_from,
+    ExecutionOptions, ExecutionReport, FeedbackSetup, MAX_REST, SimSample, Testbed, execute,
+    execute_from, execute_with_feedback,
 };

@@ -11,6 +11,10 @@ use super::model::TestbedParams;
 use super::reference::JointReference;
 use crate::arm::Planar3R;
 use crate::error::{Error, Result, check};
+use crate::feedback::{
+    ActuationKind, FeedbackMode, FeedbackOptions, FeedbackSummary, ForceFinger, SlideController,
+    SlideReference, VisionSensor, world_relative,
+};
 
 /// The simulated robot, gripper and plate.
 pub struct Testbed {
@@ -239,6 +243,11 @@ impl Testbed {
         self.arm.forward(&self.joints().0)
     }
 
+    /// Presses the top pad with `force` (N) from the next step on (a force-controlled finger).
+    pub fn set_press_force(&mut self, force: f64) {
+        self.data.ctrl_mut()[3] = -force;
+    }
+
     /// Resets the press motor's command (after `place`).
     fn press(&mut self) {
         self.data.ctrl_mut()[3] = -self.params.press_force();
@@ -354,6 +363,9 @@ pub struct ExecutionReport {
     pub steps: usize,
     /// Wall time (ms).
     pub sim_ms: f64,
+    /// What the in-motion feedback did, if it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<FeedbackSummary>,
     /// Recorded control ticks.
     pub samples: Vec<SimSample>,
 }
@@ -388,6 +400,103 @@ pub fn execute_from(
     opts: &ExecutionOptions,
     start_r_b: &Vector3<f64>,
 ) -> Result<ExecutionReport> {
+    execute_with_feedback(testbed, reference, opts, start_r_b, None)
+}
+
+/// Feedback during an execution: the plan it compares against and the controller's settings.
+#[derive(Debug, Clone)]
+pub struct FeedbackSetup {
+    /// The plan's relative motion and friction on the execution's clock.
+    pub reference: SlideReference,
+    /// Sensing, actuation and mode.
+    pub options: FeedbackOptions,
+    /// Seed of the in-motion vision noise.
+    pub seed: u64,
+}
+
+/// [`execute_from`] with in-motion feedback ([`crate::feedback`]) when `feedback` is given
+/// and its mode is not `none`; without it the execution is exactly [`execute_from`]'s.
+pub fn execute_with_feedback(
+    testbed: &mut Testbed,
+    reference: &JointReference,
+    opts: &ExecutionOptions,
+    start_r_b: &Vector3<f64>,
+    feedback: Option<&FeedbackSetup>,
+) -> Result<ExecutionReport> {
+    let per_tick = validate(testbed, reference, opts, start_r_b)?;
+    let start = Instant::now();
+    let dt = testbed.params().timestep;
+    let tick = per_tick as f64 * dt;
+    let first = reference.at(0.0);
+    testbed.place(&first.q, start_r_b);
+    testbed.press();
+    let mut loop_fb = match feedback {
+        Some(f) if f.options.mode != FeedbackMode::None => {
+            f.options.validate()?;
+            Some(InMotion::new(testbed, f)?)
+        }
+        _ => None,
+    };
+    let total = reference.duration();
+    let n_settle = (opts.settle / tick).round() as i64;
+    let n_motion = (total / tick).ceil() as i64;
+    let n_hold = (opts.hold / tick).round() as i64;
+    let mut samples = Vec::with_capacity((n_settle + n_motion + n_hold + 1) as usize);
+    let mut steps = 0usize;
+    for k in -n_settle..=(n_motion + n_hold) {
+        let t = k as f64 * tick;
+        let rp = reference.at(t.clamp(0.0, total));
+        let (qd_d, qdd_d) = if t < 0.0 || t >= total {
+            (Vector3::zeros(), Vector3::zeros())
+        } else {
+            // The feed-forward is held for a tick, so it is the tick's mean acceleration: the
+            // planned velocity is then met at the next tick even where the planned
+            // acceleration jumps inside the tick (at T₁ and T₁+T₂). The plate is still stuck
+            // just before T₁ and keeps, once sliding, any velocity error the hand had then:
+            // holding q̈(t) instead would leave up to Δq̈·tick of it.
+            let t_next = (t + tick).min(total);
+            (rp.qd, (reference.at(t_next).qd - rp.qd) / (t_next - t))
+        };
+        let (q_d, qd_d, qdd_d) = match &loop_fb {
+            Some(f) if t >= 0.0 => f.corrected(testbed, &rp.q, &qd_d, &qdd_d),
+            _ => (rp.q, qd_d, qdd_d),
+        };
+        testbed.control(&q_d, &qd_d, &qdd_d, opts.kp, opts.kd);
+        samples.push(sample(testbed, t, &rp)?);
+        for j in 0..per_tick {
+            if let Some(f) = loop_fb.as_mut().filter(|_| t >= 0.0) {
+                f.before_step(testbed, dt);
+                testbed.step();
+                f.after_step(testbed, t + j as f64 * dt, dt);
+            } else {
+                testbed.step();
+            }
+            steps += 1;
+        }
+        if let Some(w) = testbed.instability() {
+            return Err(mj_err(
+                "simulation",
+                format!(
+                    "unstable by t = {:.3} s ({w}); MuJoCo reset its state",
+                    t + tick
+                ),
+            ));
+        }
+    }
+    let mut report = summarize(testbed, reference, opts, samples)?;
+    report.steps = steps;
+    report.feedback = loop_fb.map(|f| f.controller.summary());
+    report.sim_ms = start.elapsed().as_secs_f64() * 1e3;
+    Ok(report)
+}
+
+/// Checks the options and the reference; returns the simulation steps per control tick.
+fn validate(
+    testbed: &Testbed,
+    reference: &JointReference,
+    opts: &ExecutionOptions,
+    start_r_b: &Vector3<f64>,
+) -> Result<usize> {
     check::finite_all("start grasp", start_r_b.as_slice())?;
     check::within("settle", opts.settle, 0.0, MAX_REST)?;
     check::within("hold", opts.hold, 0.0, MAX_REST)?;
@@ -397,7 +506,6 @@ pub fn execute_from(
     check::non_negative("kd", opts.kd)?;
     check::non_negative("vision_mm", opts.vision_mm)?;
     reference.check_motion(&testbed.params().arm)?;
-    let start = Instant::now();
     let dt = testbed.params().timestep;
     // a tick is a whole number of simulation steps
     let steps_per_tick = 1.0 / (opts.control_rate * dt);
@@ -411,97 +519,132 @@ pub fn execute_from(
             ),
         });
     }
-    let per_tick = steps_per_tick.round() as usize;
-    let tick = per_tick as f64 * dt;
-    let first = reference.at(0.0);
-    testbed.place(&first.q, start_r_b);
-    testbed.press();
+    Ok(steps_per_tick.round() as usize)
+}
+
+/// The control tick's record.
+fn sample(testbed: &Testbed, t: f64, rp: &super::reference::RefPoint) -> Result<SimSample> {
+    let (top, bottom) = testbed.pad_normal_forces();
+    let r = testbed.relative_pose();
+    if !r.iter().all(|v| v.is_finite()) {
+        return Err(mj_err("simulation", "state became non-finite"));
+    }
+    Ok(SimSample {
+        t,
+        r_b: [r.x, r.y, r.z],
+        r_b_planned: [rp.r_b.x, rp.r_b.y, rp.r_b.z],
+        hand: testbed.hand_pose().into(),
+        hand_planned: rp.q_f.into(),
+        q: testbed.joints().0.into(),
+        qd: testbed.joints().1.into(),
+        normal: [top, bottom],
+    })
+}
+
+/// The feedback's state inside one execution: sensor, finger, controller and the hand
+/// correction integrated so far (task space, world axes).
+struct InMotion {
+    controller: SlideController,
+    sensor: VisionSensor,
+    finger: ForceFinger,
+    force_control: bool,
+    hand: bool,
+    offset: Vector3<f64>,
+    velocity: Vector3<f64>,
+    force: f64,
+}
+
+impl InMotion {
+    fn new(testbed: &Testbed, f: &FeedbackSetup) -> Result<Self> {
+        let d0 = world_relative(&testbed.relative_pose(), testbed.hand_pose().z);
+        let p = &testbed.params().pinch;
+        let gyration = (p.inertia / p.m).sqrt();
+        let force = testbed.params().press_force();
+        Ok(Self {
+            controller: SlideController::new(f.reference.clone(), f.options, 0.0, &d0, gyration),
+            // the in-motion camera's noise is its own stream: the loop's final measurement
+            // (seeded by the execution's seed) stays what it is without feedback
+            sensor: VisionSensor::new(&f.options.sensing, 0.0, f.seed),
+            finger: ForceFinger::new(f.options.actuation, force),
+            force_control: f.options.actuation.kind == ActuationKind::Force,
+            hand: f.options.mode.hand(),
+            offset: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            force,
+        })
+    }
+
+    /// The joint reference moved by the hand correction, `δq = J⁻¹δx`, `δq̇ = J⁻¹δẋ`,
+    /// `δq̈ = J⁻¹u`, the accelerations clamped to Table I.
+    fn corrected(
+        &self,
+        testbed: &Testbed,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        qdd: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        if !self.hand {
+            return (*q, *qd, *qdd);
+        }
+        let Some(j_inv) = testbed.arm.jacobian(q).try_inverse() else {
+            return (*q, *qd, *qdd);
+        };
+        let u = self.controller.command().hand_accel;
+        let lim = testbed.params().arm.qdd_max;
+        let qdd_c = qdd + j_inv * u;
+        (
+            q + j_inv * self.offset,
+            qd + j_inv * self.velocity,
+            Vector3::from_fn(|i, _| qdd_c[i].clamp(-lim[i], lim[i])),
+        )
+    }
+
+    fn before_step(&mut self, testbed: &mut Testbed, dt: f64) {
+        if self.force_control {
+            self.force = self.finger.step(self.controller.command().force, dt);
+            testbed.set_press_force(self.force);
+        }
+    }
+
+    fn after_step(&mut self, testbed: &Testbed, t: f64, dt: f64) {
+        if self.hand {
+            let u = self.controller.command().hand_accel;
+            self.offset += self.velocity * dt + u * (0.5 * dt * dt);
+            self.velocity += u * dt;
+        }
+        self.controller.record_step(t, dt, self.force);
+        let now = t + dt;
+        self.sensor
+            .observe(now, &testbed.relative_pose(), testbed.hand_pose().z);
+        while let Some(m) = self.sensor.ready(now) {
+            self.controller.measure(&m, now);
+        }
+    }
+}
+
+/// The report's measurements from the recorded ticks and the final state.
+fn summarize(
+    testbed: &Testbed,
+    reference: &JointReference,
+    opts: &ExecutionOptions,
+    samples: Vec<SimSample>,
+) -> Result<ExecutionReport> {
     let total = reference.duration();
     let (t1, t2) = reference.phase_boundaries();
-    let n_settle = (opts.settle / tick).round() as i64;
-    let n_motion = (total / tick).ceil() as i64;
-    let n_hold = (opts.hold / tick).round() as i64;
-    let mut samples = Vec::with_capacity((n_settle + n_motion + n_hold + 1) as usize);
-    let mut steps = 0usize;
-    let r_at = |samples: &Vec<SimSample>, t: f64| -> Option<Vector3<f64>> {
+    let r_at = |t: f64| -> Option<Vector3<f64>> {
         samples
             .iter()
             .find(|s| s.t >= t - 1e-9)
             .map(|s| Vector3::from(s.r_b))
     };
-    for k in -n_settle..=(n_motion + n_hold) {
-        let t = k as f64 * tick;
-        let rp = reference.at(t.clamp(0.0, total));
-        let (qd_d, qdd_d) = if t < 0.0 || t >= total {
-            (Vector3::zeros(), Vector3::zeros())
-        } else {
-            // The feed-forward is held for a tick, so it is the tick's mean acceleration: the
-            // planned velocity is then met at the next tick even where the planned
-            // acceleration jumps inside the tick (at T₁ and T₁+T₂). The plate is still stuck
-            // just before T₁ and keeps, once sliding, any velocity error the hand had then:
-            // holding q̈(t) instead left up to Δq̈·tick of it (1.4 mm of extra slide on a
-            // 1.9 mm correction).
-            let t_next = (t + tick).min(total);
-            (rp.qd, (reference.at(t_next).qd - rp.qd) / (t_next - t))
-        };
-        testbed.control(&rp.q, &qd_d, &qdd_d, opts.kp, opts.kd);
-        let (top, bottom) = testbed.pad_normal_forces();
-        let r = testbed.relative_pose();
-        if !r.iter().all(|v| v.is_finite()) {
-            return Err(mj_err("simulation", "state became non-finite"));
-        }
-        samples.push(SimSample {
-            t,
-            r_b: [r.x, r.y, r.z],
-            r_b_planned: [rp.r_b.x, rp.r_b.y, rp.r_b.z],
-            hand: testbed.hand_pose().into(),
-            hand_planned: rp.q_f.into(),
-            q: testbed.joints().0.into(),
-            qd: testbed.joints().1.into(),
-            normal: [top, bottom],
-        });
-        for _ in 0..per_tick {
-            testbed.step();
-            steps += 1;
-        }
-        if let Some(w) = testbed.instability() {
-            return Err(mj_err(
-                "simulation",
-                format!(
-                    "unstable by t = {:.3} s ({w}); MuJoCo reset its state",
-                    t + tick
-                ),
-            ));
-        }
-    }
-    let r0 = r_at(&samples, 0.0).unwrap_or_default();
-    let r1 = r_at(&samples, t1).unwrap_or(r0);
-    let r2 = r_at(&samples, t2).unwrap_or(r1);
+    let r0 = r_at(0.0).unwrap_or_default();
+    let r1 = r_at(t1).unwrap_or(r0);
+    let r2 = r_at(t2).unwrap_or(r1);
     let r_end = testbed.relative_pose();
     let planned_end = reference.at(total).r_b;
-    let planned_start = first.r_b;
+    let planned_start = reference.at(0.0).r_b;
     let e = grasp_error(&planned_end, &r_end);
-    // tracking error over the motion
-    let motion: Vec<&SimSample> = samples
-        .iter()
-        .filter(|s| s.t >= 0.0 && s.t <= total)
-        .collect();
-    let mut mean = [0.0; 3];
-    let mut sq = [0.0; 3];
-    for s in &motion {
-        let d = [
-            1e3 * (s.hand[0] - s.hand_planned[0]),
-            1e3 * (s.hand[1] - s.hand_planned[1]),
-            wrap(s.hand[2] - s.hand_planned[2]).to_degrees(),
-        ];
-        for i in 0..3 {
-            mean[i] += d[i].abs();
-            sq[i] += d[i] * d[i];
-        }
-    }
-    let n = motion.len().max(1) as f64;
-    let mean_abs = mean.map(|m| m / n);
-    let std = [0, 1, 2].map(|i| (sq[i] / n - (mean[i] / n).powi(2)).max(0.0).sqrt());
+    let (mean_abs, std) = tracking(&samples, total);
     // vision noise on what the loop gets to see
     let mut rng = rand::rngs::StdRng::seed_from_u64(opts.seed);
     let noise =
@@ -533,8 +676,35 @@ pub fn execute_from(
         creep_stick1: grasp_error(&r1, &r0),
         creep_stick2: grasp_error(&r_end, &r2),
         slide_mm: [1e3 * slide_sim.xy().norm(), 1e3 * slide_planned.xy().norm()],
-        steps,
-        sim_ms: start.elapsed().as_secs_f64() * 1e3,
+        steps: 0,
+        sim_ms: 0.0,
+        feedback: None,
         samples,
     })
+}
+
+/// Hand tracking error over the motion `[0, total]`: mean |e| and its standard deviation per
+/// axis (mm, mm, deg).
+fn tracking(samples: &[SimSample], total: f64) -> ([f64; 3], [f64; 3]) {
+    let motion: Vec<&SimSample> = samples
+        .iter()
+        .filter(|s| s.t >= 0.0 && s.t <= total)
+        .collect();
+    let mut mean = [0.0; 3];
+    let mut sq = [0.0; 3];
+    for s in &motion {
+        let d = [
+            1e3 * (s.hand[0] - s.hand_planned[0]),
+            1e3 * (s.hand[1] - s.hand_planned[1]),
+            wrap(s.hand[2] - s.hand_planned[2]).to_degrees(),
+        ];
+        for i in 0..3 {
+            mean[i] += d[i].abs();
+            sq[i] += d[i] * d[i];
+        }
+    }
+    let n = motion.len().max(1) as f64;
+    let mean_abs = mean.map(|m| m / n);
+    let std = [0, 1, 2].map(|i| (sq[i] / n - (mean[i] / n).powi(2)).max(0.0).sqrt());
+    (mean_abs, std)
 }
