@@ -2,7 +2,7 @@
 """What feedback during the slide needs: the first-shot error of the §IX-A regrasp planned
 at μ 0.16 in worlds 12 % less and more frictional (0.141, 0.179), one setting varied at a
 time from the base (hand+grip, vision 0.2 mm at 500 Hz, 2 ms late, a 50 Hz force finger).
-Prints markdown tables: by mode, by sensing rate, noise, latency, force bandwidth, and the
+Prints markdown tables: by mode, by μ_true across ±12 %, by sensing rate, noise, latency, force bandwidth, and the
 plan's reserve (plan length against landing error).
 
 Run after a release build: python3 scripts/feedback-sweep.py [--bin target/release/slidegrasp]
@@ -22,6 +22,7 @@ BASE = {
     "vision_mm": 0.2,
     "force_bandwidth_hz": 50.0,
     "reserve": None,
+    "bandwidth_hz": 12.0,
     "seed": 1,
 }
 
@@ -47,6 +48,7 @@ actuation = "{s['actuation']}"
 force_bandwidth_hz = {s['force_bandwidth_hz']}
 [feedback]
 mode = "{s['mode']}"
+bandwidth_hz = {s['bandwidth_hz']}
 {reserve}"""
 
 
@@ -66,10 +68,10 @@ def run(binary, setting, mu_true, tmp):
     return {"error": it["error"], "t_total": sum(it["t"]), "verdict": rep["verdict"]["verdict"]}
 
 
-def row(binary, setting, tmp, pool, trials=3):
-    """Worst first-shot error over μ_true ∈ {0.141, 0.179} and `trials` noise seeds."""
+def row(binary, setting, tmp, pool, trials=3, mus=(0.141, 0.179)):
+    """Worst first-shot error over μ_true in `mus` and `trials` noise seeds."""
     jobs = [pool.submit(run, binary, {**setting, "seed": k}, mu, tmp)
-            for mu in (0.141, 0.179) for k in range(1, trials + 1)]
+            for mu in mus for k in range(1, trials + 1)]
     res = [j.result() for j in jobs]
     res = [r for r in res if r]
     mm = max(r["error"][0] for r in res)
@@ -94,10 +96,15 @@ def main():
                           ("hand+grip", "force")]:
             mm, deg, t = row(a.bin, {**BASE, "mode": mode, "actuation": act}, tmp, pool)
             print(f"| {mode} | {mm:.2f} / {deg:.2f} | {t:.3f} |", flush=True)
+        print("\n| mu_true | worst first-shot error (mm / deg), 5 seeds |\n|---|---|")
+        for mu in (0.141, 0.15, 0.155, 0.16, 0.165, 0.17, 0.179):
+            mm, deg, _ = row(a.bin, BASE, tmp, pool, trials=5, mus=(mu,))
+            print(f"| {mu} | {mm:.2f} / {deg:.2f} |", flush=True)
         table(a.bin, "rate_hz", [100.0, 250.0, 500.0, 1000.0], tmp, pool)
         table(a.bin, "vision_mm", [0.0, 0.2, 0.5, 1.0], tmp, pool)
         table(a.bin, "latency_ms", [0.0, 2.0, 5.0, 10.0, 20.0], tmp, pool)
         table(a.bin, "force_bandwidth_hz", [5.0, 20.0, 50.0, 200.0], tmp, pool)
+        table(a.bin, "bandwidth_hz", [4.0, 8.0, 12.0, 16.0, 24.0], tmp, pool)
         table(a.bin, "reserve", [0.0, 0.05, 0.15, 0.25], tmp, pool)
         table(a.bin, "reserve", [0.0, 0.05, 0.15, 0.25], tmp, pool, mode="hand",
               actuation="spring")

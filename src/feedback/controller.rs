@@ -40,6 +40,19 @@ pub struct Command {
     pub force: f64,
 }
 
+/// What the controller measured and commanded, at one control tick.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FeedbackSample {
+    /// The latest measured deviation from the planned relative pose (mm, mm, deg).
+    pub measured_deviation: [f64; 3],
+    /// The filter's friction ratio ρ̂.
+    pub rho: f64,
+    /// The top pad force commanded (N).
+    pub force: f64,
+    /// The hand acceleration correction commanded (m/s², m/s², rad/s²).
+    pub hand_accel: [f64; 3],
+}
+
 /// What the feedback did in one execution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FeedbackSummary {
@@ -80,6 +93,8 @@ pub struct SlideController {
     weight: Vector3<f64>,
     summary: FeedbackSummary,
     slide_end_seen: bool,
+    last_deviation: Vector3<f64>,
+    rho: f64,
 }
 
 impl SlideController {
@@ -126,6 +141,8 @@ impl SlideController {
                 deviation_at_slide_end_mm: 0.0,
             },
             slide_end_seen: false,
+            last_deviation: e0,
+            rho: 1.0,
             reference,
             options,
         }
@@ -134,6 +151,18 @@ impl SlideController {
     /// The current command.
     pub fn command(&self) -> Command {
         self.command
+    }
+
+    /// What it measured and commands now.
+    pub fn trace(&self) -> FeedbackSample {
+        let e = self.last_deviation;
+        let u = self.command.hand_accel;
+        FeedbackSample {
+            measured_deviation: [1e3 * e.x, 1e3 * e.y, e.z.to_degrees()],
+            rho: self.rho,
+            force: self.command.force,
+            hand_accel: [u.x, u.y, u.z],
+        }
     }
 
     /// What it did so far.
@@ -174,6 +203,7 @@ impl SlideController {
         }
         let e = m.d - self.reference.at(m.t_taken).d;
         self.filter.update(&e);
+        self.last_deviation = e;
         // ... and a copy predicts across the latency to now
         let mut now_filter = self.filter.clone();
         for (_, s) in &self.inputs {
@@ -187,6 +217,7 @@ impl SlideController {
         let r = self.reference.at(now);
         let mode = self.options.mode;
         let rho = est.rho.clamp(0.2, 5.0);
+        self.rho = rho;
         let nominal = self.reference.press_force;
         let grip = mode.grip() && self.options.actuation.kind == ActuationKind::Force;
         let (force, hand_accel) = match r.phase {

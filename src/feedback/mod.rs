@@ -23,7 +23,9 @@ mod options;
 mod reference;
 mod sensing;
 
-pub use controller::{Command, FeedbackSummary, SlideController};
+pub use controller::{
+    ACCEL_NOISE, Command, FeedbackSample, FeedbackSummary, HOLD_MARGIN, SlideController,
+};
 pub use filter::{Estimate, FilterNoise, RelativeMotionFilter, StepInput};
 pub use model_world::{ModelRun, ModelWorld, run_model_world};
 pub use options::{

@@ -124,7 +124,7 @@ impl Default for FeedbackOptions {
     fn default() -> Self {
         Self {
             mode: FeedbackMode::None,
-            bandwidth_hz: 8.0,
+            bandwidth_hz: 12.0,
             reserve: 0.0,
             sensing: Sensing::default(),
             actuation: Actuation::default(),

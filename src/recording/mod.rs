@@ -10,10 +10,14 @@
 //! * `friction/utilization` — sticking phases;
 //! * `limit_surface/pad1`, `limit_surface/pad2` — the current grasp's ellipsoids in
 //!   `(f_x, f_y, m_z / (c a))` (N), frame 𝓕′;
+//! * `feedback/measured_deviation/{x_mm,y_mm,theta_deg}`, `feedback/{force_n,rho}`,
+//!   `feedback/hand_accel/{x,y,theta}` — what the in-motion feedback measured and commanded,
+//!   when it ran;
 //! * `loop/{error_mm,error_deg,mu_plan,mu_estimate}` on the iteration timeline.
 use nalgebra::{SymmetricEigen, Vector3};
 
 use crate::arm::ArmConfig;
+use crate::feedback::FeedbackSample;
 use crate::pinch::{Finger, PinchParams, limit_surface_local};
 use crate::planning::Plan;
 use crate::scenario::{IterationRecord, LoopObserver};
@@ -103,6 +107,21 @@ impl RerunObserver {
         );
     }
 
+    /// What the in-motion feedback measured and commanded.
+    fn feedback(&self, f: &FeedbackSample) {
+        for (axis, v) in ["x_mm", "y_mm", "theta_deg"]
+            .iter()
+            .zip(f.measured_deviation)
+        {
+            self.scalar(&format!("feedback/measured_deviation/{axis}"), v);
+        }
+        for (axis, v) in ["x", "y", "theta"].iter().zip(f.hand_accel) {
+            self.scalar(&format!("feedback/hand_accel/{axis}"), v);
+        }
+        self.scalar("feedback/force_n", f.force);
+        self.scalar("feedback/rho", f.rho);
+    }
+
     fn ellipsoids(&self, r_b: &Vector3<f64>) {
         let gamma = r_b.xy().norm();
         let ca = self.pinch.c * self.pinch.a;
@@ -175,6 +194,9 @@ impl LoopObserver for RerunObserver {
             self.scalar("grasp/actual/x_mm", 1e3 * s.r_b[0]);
             self.scalar("grasp/actual/y_mm", 1e3 * s.r_b[1]);
             self.scalar("grasp/actual/theta_deg", s.r_b[2].to_degrees());
+            if let Some(f) = &s.feedback {
+                self.feedback(f);
+            }
             self.scene(
                 &Vector3::from(s.q),
                 &Vector3::from(s.hand),

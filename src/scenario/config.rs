@@ -46,7 +46,7 @@
 //! latency_ms = 4.0      # 0-100; the noise is [noise] vision_mm
 //! [feedback]
 //! mode = "none"         # "hand", "grip", "hand+grip" (grip needs actuation = "force")
-//! bandwidth_hz = 8.0    # the corrected relative motion's natural frequency
+//! bandwidth_hz = 12.0   # the corrected relative motion's natural frequency
 //! reserve = 0.15        # Table I acceleration the plan leaves to the hand (0.15 in the
 //!                       # hand modes, 0 otherwise)
 //! ```
@@ -518,8 +518,8 @@ impl File {
 }
 
 /// A refusal of the pinch's parameters ([`PinchParams::validate`], which names its own
-/// fields) with the scenario key that sets the field: the spring force `s`, say, is
-/// `gripper.s`, refused when the object's weight leaves the bottom pad no load.
+/// fields, e.g. `s` for the spring force) with the scenario key that sets the field
+/// (`gripper.s`): the file's own checks come first, and this names what they let through.
 fn pinch_key(e: Error) -> Error {
     const KEYS: [(&str, &str); 9] = [
         ("m", "object.m"),

@@ -12,8 +12,8 @@ use super::reference::JointReference;
 use crate::arm::Planar3R;
 use crate::error::{Error, Result, check};
 use crate::feedback::{
-    ActuationKind, FeedbackMode, FeedbackOptions, FeedbackSummary, ForceFinger, SlideController,
-    SlideReference, VisionSensor, world_relative,
+    ActuationKind, FeedbackMode, FeedbackOptions, FeedbackSample, FeedbackSummary, ForceFinger,
+    SlideController, SlideReference, VisionSensor, world_relative,
 };
 
 /// The simulated robot, gripper and plate.
@@ -312,6 +312,9 @@ pub struct SimSample {
     pub qd: [f64; 3],
     /// Pad normal forces (top, bottom), N.
     pub normal: [f64; 2],
+    /// What the in-motion feedback measured and commanded, if it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<FeedbackSample>,
 }
 
 impl ExecutionReport {
@@ -462,7 +465,9 @@ pub fn execute_with_feedback(
             _ => (rp.q, qd_d, qdd_d),
         };
         testbed.control(&q_d, &qd_d, &qdd_d, opts.kp, opts.kd);
-        samples.push(sample(testbed, t, &rp)?);
+        let mut s = sample(testbed, t, &rp)?;
+        s.feedback = loop_fb.as_ref().map(|f| f.controller.trace());
+        samples.push(s);
         for j in 0..per_tick {
             if let Some(f) = loop_fb.as_mut().filter(|_| t >= 0.0) {
                 f.before_step(testbed, dt);
@@ -538,6 +543,7 @@ fn sample(testbed: &Testbed, t: f64, rp: &super::reference::RefPoint) -> Result<
         q: testbed.joints().0.into(),
         qd: testbed.joints().1.into(),
         normal: [top, bottom],
+        feedback: None,
     })
 }
 
