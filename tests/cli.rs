@@ -578,8 +578,18 @@ fn model_and_identify_ls() {
     );
     let v = json(&["identify-ls", "--json"]);
     assert!(v["radial_error"]["max_abs"].as_f64().unwrap() < 0.01);
-    assert!(v["probes"].as_array().unwrap().len() >= 34);
+    assert!(v["direction_error_deg"]["max_abs"].as_f64().unwrap() < 0.5);
+    // the sphere pads' ellipsoid (c = 0.63) against the integrated uniform disk (2a/3)
+    let numeric_rotation = v["numeric"]["radial_error"]["max_abs"].as_f64().unwrap();
+    assert!(numeric_rotation > 0.03 && numeric_rotation < 0.1, "{v}");
+    let probes = v["probes"].as_array().unwrap();
+    assert!(probes.len() >= 34);
+    assert_eq!(probes[0]["commanded_twist"].as_array().unwrap().len(), 3);
+    assert_eq!(probes[0]["realized_twist"].as_array().unwrap().len(), 3);
     let (code, _, err) = run(&["identify-ls", "--gamma", "0.05"]);
     assert_eq!(code, 2);
     assert!(err.contains("gamma_max"), "{err}");
+    let (code, _, err) = run(&["identify-ls", "--servo-tau", "0.5"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("servo-tau") && err.contains("0.05"), "{err}");
 }

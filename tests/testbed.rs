@@ -197,8 +197,9 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
     // error. Measured on the current plan: 2.47 mm / 0.12° against bounds of 3.8 mm / 0.72°,
-    // i.e. as if μ were ~1.3 % *higher* for this mixed slide (MuJoCo's mixed slips leave the
-    // LS model's direction by ~10-15°, see identify-ls), not lower as in translation.
+    // i.e. as if μ were ~1.3 % *higher* for this mixed slide, not lower as in translation (at
+    // γ = 0 MuJoCo's mixed slips meet A(0) within 0.4°, see identify-ls; the pads do not
+    // shear with γ as A(γ) does).
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let d_xy = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let bound_mm = 1e3 * d_xy * 0.02 * req.params.mu;
@@ -270,34 +271,94 @@ fn bad_testbed_parameters_are_errors() {
 
 #[test]
 fn simulated_pads_meet_the_soft_finger_limit_surface() {
-    use slidegrasp::simulation::identify_limit_surface;
-    let probes = identify_limit_surface(&TestbedParams::default(), 0.0).unwrap();
+    use slidegrasp::simulation::{ProbeOptions, identify_limit_surface_with};
+    let params = TestbedParams::default();
+    // compared at the twist the plate realized, every steady slip of the soft-sphere pads at
+    // γ = 0 meets A(0)'s wrench: measured 0.38° and 0.18 % worst (the servo leaves the
+    // translation ~60 % short of its command, the rotation ~4 %; judged at the commanded
+    // twist the mixed slips were 14.2-15.2° off)
+    let probes = identify_limit_surface_with(&params, 0.0, &ProbeOptions::default()).unwrap();
     assert!(probes.len() >= 8 + 2 + 24);
     for p in &probes {
-        // every steady slip meets a wrench on the model's limit surface (force μΣf_N,
-        // torsion c a μ Σf_N): measured 0.13 % worst
         assert!(
-            p.radial_error.abs() < 0.01,
-            "{}: {}",
+            p.radial_error.abs() < 0.005 && p.direction_error_deg < 0.5,
+            "{}: {} {}°",
             p.kind,
-            p.radial_error
+            p.radial_error,
+            p.direction_error_deg
         );
-        if p.kind.starts_with("translation") || p.kind.starts_with("rotation") {
+        if p.kind.starts_with("COR") {
+            assert!(p.commanded_direction_error_deg > 10.0, "{}", p.kind);
+        }
+    }
+    // with half the servo gain the plate lags further, the pure translations stick (the servo
+    // cannot overcome μΣf_N within its command), and the mixed slips still meet the model
+    // at their realized twist: measured 0.32° worst
+    let soft = ProbeOptions {
+        servo_tau: 0.004,
+        ..ProbeOptions::default()
+    };
+    for p in identify_limit_surface_with(&params, 0.0, &soft).unwrap() {
+        if p.kind.starts_with("COR") {
             assert!(
-                p.direction_error_deg < 0.5,
-                "{}: {}°",
+                p.radial_error.abs() < 0.005 && p.direction_error_deg < 0.5,
+                "{}: {} {}°",
                 p.kind,
+                p.radial_error,
                 p.direction_error_deg
             );
-        } else {
-            // MuJoCo's elliptic-cone solution for a mixed slip is not maximum dissipation in
-            // the LS metric: measured 14-15° toward torsion at COR 0.5a-2a. If this starts
-            // failing, MuJoCo changed and the README's note on it must be updated.
+        }
+    }
+}
+
+#[test]
+fn the_pressure_patch_shears_pad_2_as_the_numeric_limit_surface() {
+    use slidegrasp::simulation::{PadModel, identify_limit_surface};
+    let params = TestbedParams {
+        pad_model: PadModel::PressurePatch,
+        ..TestbedParams::default()
+    };
+    let (f1, f2) = (params.pinch.f_n1().abs(), params.pinch.f_n2());
+    for r_b in [Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.03, 0.0, 1.0)] {
+        let mut tb = Testbed::new(&params).unwrap();
+        tb.place(&Vector3::from(Q), &r_b);
+        hold(&mut tb, 300);
+        let r0 = tb.relative_pose();
+        let (top, bottom) = hold(&mut tb, 1000);
+        assert!(
+            (top / f1 - 1.0).abs() < 0.02 && (bottom / f2 - 1.0).abs() < 0.02,
+            "{top} {bottom}"
+        );
+        let creep = 1e3 * (tb.relative_pose() - r0).xy().norm();
+        assert!(creep < 0.05, "creep {creep} mm/s at {r_b}");
+    }
+    let sphere = identify_limit_surface(&TestbedParams::default(), 0.02).unwrap();
+    let patch = identify_limit_surface(&params, 0.02).unwrap();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let dirs: Vec<f64> = patch
+        .iter()
+        .map(|p| p.numeric_direction_error_deg)
+        .collect();
+    let worst_radial = patch
+        .iter()
+        .map(|p| p.numeric_radial_error.abs())
+        .fold(0.0, f64::max);
+    // measured 2.01° mean and 3.2 % worst against the integrated surface at γ = 0.02 m
+    assert!(
+        mean(&dirs) < 3.0 && worst_radial < 0.05,
+        "{} {worst_radial}",
+        mean(&dirs)
+    );
+    // a slide along x′ meets pad 2's κ moment (eq. 47): the patch within 1°, the sphere pads
+    // (no shear) 5.5° off
+    for (s, p) in sphere.iter().zip(&patch) {
+        if p.kind == "translation 0 deg" || p.kind == "translation 180 deg" {
             assert!(
-                p.direction_error_deg > 5.0 && p.direction_error_deg < 16.0,
-                "{}: {}°",
+                p.numeric_direction_error_deg < 1.0 && s.numeric_direction_error_deg > 4.0,
+                "{}: patch {}°, sphere {}°",
                 p.kind,
-                p.direction_error_deg
+                p.numeric_direction_error_deg,
+                s.numeric_direction_error_deg
             );
         }
     }
@@ -330,8 +391,9 @@ fn the_patch_pad_model_is_an_independent_check() {
             );
         }
         if p.kind.starts_with("rotation") {
-            // seven points over-predict torsion (measured +21.8 % vs c = 0.63), as the issue's
-            // Python experiments found for multi-sphere pads
+            // seven points over-predict torsion (measured +21.8 % vs c = 0.63, +15.1 % vs the
+            // uniform disk's 2a/3): MuJoCo's soft cone lifts the faster-sliding ring's normal
+            // force (simulation::PRESSURE_PATCH_SOLREF)
             assert!(
                 p.radial_error > 0.1 && p.radial_error < 0.35,
                 "{}: {}",

@@ -204,6 +204,13 @@ pub struct IdentifyArgs {
     /// MuJoCo impratio of the simulated world.
     #[arg(long, default_value_t = 10.0)]
     pub impratio: f64,
+    /// MuJoCo step of the simulated world (s).
+    #[arg(long, default_value_t = 0.001)]
+    pub timestep: f64,
+    /// Time constant of the probe's velocity servo (s), 0.001-0.05; the plate lags its
+    /// commanded twist by τ M⁻¹ f, and each probe is compared at the twist it realized.
+    #[arg(long = "servo-tau", default_value_t = 0.002)]
+    pub servo_tau: f64,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -212,16 +219,25 @@ pub struct IdentifyArgs {
 pub(super) fn run_identify(args: &IdentifyArgs) -> Result<Report, CliError> {
     crate::error::check::finite("gamma", args.gamma)?;
     crate::error::check::positive("mu-true", args.mu_true)?;
+    let (lo, hi) = crate::simulation::SERVO_TAU_RANGE;
+    crate::error::check::within("servo-tau", args.servo_tau, lo, hi)?;
     let params = TestbedParams {
         mu_true: args.mu_true,
         pad_model: args.pad_model,
         noslip_iterations: args.noslip,
         impratio: args.impratio,
+        timestep: args.timestep,
         ..TestbedParams::default()
     };
-    let probes = crate::simulation::identify_limit_surface(&params, args.gamma)?;
-    let radial: Vec<f64> = probes.iter().map(|p| p.radial_error).collect();
-    let dirs: Vec<f64> = probes.iter().map(|p| p.direction_error_deg).collect();
+    let opts = crate::simulation::ProbeOptions {
+        servo_tau: args.servo_tau,
+        ..crate::simulation::ProbeOptions::default()
+    };
+    let probes = crate::simulation::identify_limit_surface_with(&params, args.gamma, &opts)?;
+    let col =
+        |f: fn(&crate::simulation::LsProbe) -> f64| -> Vec<f64> { probes.iter().map(f).collect() };
+    let radial = col(|p| p.radial_error);
+    let dirs = col(|p| p.direction_error_deg);
     let stats = |v: &[f64]| {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         let max_abs = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -230,8 +246,17 @@ pub(super) fn run_identify(args: &IdentifyArgs) -> Result<Report, CliError> {
     let json = json!({
         "gamma": args.gamma,
         "mu_true": args.mu_true,
+        "pad_model": args.pad_model,
+        "timestep": args.timestep,
+        "servo_tau": args.servo_tau,
         "radial_error": stats(&radial),
         "direction_error_deg": stats(&dirs),
+        "numeric": {
+            "radial_error": stats(&col(|p| p.numeric_radial_error)),
+            "direction_error_deg": stats(&col(|p| p.numeric_direction_error_deg)),
+        },
+        "commanded_direction_error_deg": stats(&col(|p| p.commanded_direction_error_deg)),
+        "approximation_error_deg": stats(&col(|p| p.approximation_error_deg)),
         "probes": probes,
     });
     let mut text = format!(
@@ -240,14 +265,21 @@ pub(super) fn run_identify(args: &IdentifyArgs) -> Result<Report, CliError> {
     );
     for p in &probes {
         text.push_str(&format!(
-            "  {:<40} radial {:+.4}  direction {:6.2} deg\n",
-            p.kind, p.radial_error, p.direction_error_deg
+            "  {:<40} A(gamma): radial {:+.4} direction {:6.2} deg; numeric: {:+.4} {:6.2} deg\n",
+            p.kind,
+            p.radial_error,
+            p.direction_error_deg,
+            p.numeric_radial_error,
+            p.numeric_direction_error_deg
         ));
     }
     text.push_str(&format!(
-        "radial error {}, direction error (deg) {}\n",
+        "against A(gamma) at the realized twist: radial error {}, direction error (deg) {}\n\
+         against the numeric LS: radial error {}, direction error (deg) {}\n",
         stats(&radial),
-        stats(&dirs)
+        stats(&dirs),
+        json["numeric"]["radial_error"],
+        json["numeric"]["direction_error_deg"]
     ));
     Ok(Report { json, text })
 }

@@ -18,5 +18,5 @@ pub mod numeric;
 mod params;
 
 pub use approx::{PinchGrasp, kappa, limit_surface, limit_surface_local};
-pub use numeric::{Cor, cor_sweep, numeric_limit_surface};
+pub use numeric::{Cor, cor_sweep, numeric_limit_surface, numeric_sliding_wrench};
 pub use params::{Finger, MU_RANGE, PinchParams};

@@ -109,3 +109,71 @@ pub fn numeric_limit_surface(
     }
     Ok(out)
 }
+
+/// The numerically integrated friction wrench `[f_x, f_y, m_z]` (frame 𝓕′, moment about the
+/// pad centre) that the pad of `finger` at pad distance γ exerts on the object when the pad
+/// moves relative to the object with twist `nu` (m/s, m/s, rad/s at the pad centre): every
+/// patch point drags the object along its own relative velocity `[ν_x − ν_z y_r, ν_y + ν_z x_r]`
+/// with `μ p dA` (eq. 39-43 for an arbitrary twist rather than a COR). Zero for `nu = 0`.
+pub fn numeric_sliding_wrench(
+    params: &PinchParams,
+    finger: Finger,
+    gamma: f64,
+    nu: &Vector3<f64>,
+) -> Result<Vector3<f64>> {
+    params.validate()?;
+    params.check_gamma(gamma)?;
+    crate::error::check::finite_all("twist", nu.as_slice())?;
+    let mut f = Vector3::zeros();
+    for (r, w) in patch_quadrature(params.a, 48, 96) {
+        let u = Vector2::new(nu.x - nu.z * r.y, nu.y + nu.z * r.x);
+        let n = u.norm();
+        if n == 0.0 {
+            continue;
+        }
+        let df = u * (params.mu * params.pressure(finger, gamma, &r) * w / n);
+        f.x += df.x;
+        f.y += df.y;
+        f.z += r.x * df.y - r.y * df.x;
+    }
+    Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pinch::kappa;
+
+    #[test]
+    fn the_sliding_wrench_of_a_twist_is_the_cor_point_it_slides_about() {
+        let p = PinchParams::default();
+        let gamma = 0.02;
+        // a unit rotation about the COR l_c[−sin ψ, cos ψ] is the twist [l_c cos ψ, l_c sin ψ, 1]
+        // at the pad centre; the COR point is the friction on the pad, the twist's on the object
+        for (l_c, psi) in [(0.0, 0.0), (0.3 * p.a, 0.7), (2.0 * p.a, -2.0)] {
+            let cor = Cor::Finite { l_c, psi };
+            let point = numeric_limit_surface(&p, Finger::Two, gamma, &[cor]).unwrap()[0];
+            let nu = Vector3::new(l_c * psi.cos(), l_c * psi.sin(), 1.0);
+            let w = numeric_sliding_wrench(&p, Finger::Two, gamma, &nu).unwrap();
+            assert!((w + point).norm() < 1e-12 * point.norm(), "{w} {point}");
+        }
+    }
+
+    #[test]
+    fn a_translation_meets_mu_f_n_and_the_kappa_moment() {
+        let p = PinchParams::default();
+        let gamma = 0.02;
+        let nu = Vector3::new(0.03, 0.0, 0.0);
+        let w = numeric_sliding_wrench(&p, Finger::Two, gamma, &nu).unwrap();
+        // the whole pad slides along x: μ f_N2 along x, and the linear pressure's moment,
+        // −μ ∫ y p₂ dA = κ μ f_N2 (eq. 47-48)
+        let f = p.mu * p.f_n2();
+        assert!((w.x / f - 1.0).abs() < 1e-3, "{w}");
+        assert!(w.y.abs() < 1e-12, "{w}");
+        let m = kappa(&p, Finger::Two, gamma) * f;
+        assert!((w.z / m - 1.0).abs() < 1e-3, "{} vs {m}", w.z);
+        // pad 1's uniform pressure has no such moment
+        let w1 = numeric_sliding_wrench(&p, Finger::One, gamma, &nu).unwrap();
+        assert!(w1.z.abs() < 1e-9 * f * p.a, "{w1}");
+    }
+}

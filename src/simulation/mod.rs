@@ -9,8 +9,13 @@ mod model;
 mod reference;
 mod testbed;
 
-pub use identify::{LsProbe, identify_limit_surface};
-pub use model::{KEYFRAME_Q, PadModel, TIMESTEP_RANGE, TestbedParams};
+pub use identify::{
+    LsProbe, ProbeOptions, SERVO_TAU_RANGE, identify_limit_surface, identify_limit_surface_with,
+};
+pub use model::{
+    KEYFRAME_Q, PRESSURE_PATCH_POINTS, PadModel, TIMESTEP_RANGE, TestbedParams,
+    pressure_patch_points,
+};
 pub use reference::{JointReference, RefPoint};
 pub use testbed::{
     ExecutionOptions, ExecutionReport, FeedbackSetup, MAX_REST, SimSample, Testbed, execute,

@@ -12,7 +12,8 @@
 //! Pads: one sphere of radius a per pad, condim 4, elliptic cones,
 //! `friction = "μ c·a·μ 0"`, which reproduces the soft-finger ellipsoid of eq. 44 (force
 //! `μ f_N`, torsion `c a μ f_N`). The κ-shear of pad 2 (eq. 45-48) is *not* modelled: both pads
-//! act at their centres, an independent simplification of the plan's A(γ).
+//! act at their centres, an independent simplification of the plan's A(γ). The
+//! `pressure-patch` pads ([`PadModel::PressurePatch`]) model it through the plate's tilt.
 use serde::{Deserialize, Serialize};
 
 use crate::arm::ArmConfig;
@@ -31,6 +32,50 @@ pub enum PadModel {
     /// uniform disk's mean lever arm 2a/3), condim 3: torsion comes from the spread of the
     /// contact points, an independent check on the soft-sphere model.
     Patch,
+    /// [`PRESSURE_PATCH_POINTS`] point contacts per pad (condim 3, equal areas, second moment
+    /// of the disk, mean lever arm 2a/3), the plate free to tilt on two hinges and the top pad
+    /// on a pivot at its contact centre. The pivot makes pad 1's pressure uniform (its normal
+    /// force passes through the pivot, eq. 28); the rigid bottom pad then carries the plate's
+    /// weight moment, and its equally stiff points under the rigid tilting plate load linearly
+    /// with position: pad 2's `p₂ = C₂ + k y′` (eq. 29, 34-36) at the current γ and y′, so its
+    /// friction shears with γ as the numerically integrated limit surface does (eq. 39-43).
+    PressurePatch,
+}
+
+/// Point contacts per pad of [`PadModel::PressurePatch`]: four rings of four.
+pub const PRESSURE_PATCH_POINTS: usize = 16;
+
+/// Contact time constant of the pressure patch's points (s; MuJoCo's default), used instead of
+/// `solref_time` (the pads' geoms take priority over the plate's).
+///
+/// MuJoCo's soft elliptic cone lifts a sliding contact's normal force in proportion to its
+/// contact damping times its slip speed, so several points under one rigid plate shift load
+/// towards the faster-sliding ones: with `solref_time` (2 ms, mixed with the plate's 20 ms)
+/// and MuJoCo's default impedance, a rotation about the pad centre met 25 % more torsion than
+/// the points' loads give (the inner ring of pad 2 unloaded). A softer contact, 20 ms and a
+/// constant impedance of 0.5, leaves +3 % (`identify-ls --pad-model pressure-patch`).
+pub const PRESSURE_PATCH_SOLREF: f64 = 0.02;
+
+/// Constant contact impedance of the pressure patch's points (see [`PRESSURE_PATCH_SOLREF`]):
+/// with no dependence on depth, equally pressed points are equally stiff.
+pub const PRESSURE_PATCH_IMPEDANCE: f64 = 0.5;
+
+/// The contact points of [`PadModel::PressurePatch`] on a pad of radius `a`: four rings of four
+/// equally spaced points, ring j at the root mean square radius of the j-th of four equal-area
+/// annuli (so the points share the disk's area equally and have its second moment `πa⁴/4` per
+/// unit pressure), scaled by 0.99 so the mean radius is the uniform disk's mean lever arm 2a/3
+/// (the pure torsion of eq. 40); the rings are turned by 22.5° each, giving 16 directions.
+pub fn pressure_patch_points(a: f64) -> Vec<[f64; 2]> {
+    let rms: Vec<f64> = (1..=4).map(|j| ((2 * j - 1) as f64 / 8.0).sqrt()).collect();
+    let scale = (2.0 / 3.0) / (rms.iter().sum::<f64>() / 4.0);
+    let mut out = Vec::with_capacity(PRESSURE_PATCH_POINTS);
+    for (j, r) in rms.iter().enumerate() {
+        for k in 0..4 {
+            let t = k as f64 * std::f64::consts::FRAC_PI_2 + j as f64 * std::f64::consts::PI / 8.0;
+            out.push([scale * a * r * t.cos(), scale * a * r * t.sin()]);
+        }
+    }
+    out
 }
 
 /// MuJoCo steps the testbed accepts (s): at most 1 ms (docs/scenarios.md, "MuJoCo's step"), at
@@ -59,8 +104,8 @@ pub struct TestbedParams {
     pub solref_time: f64,
     /// Plate thickness (m).
     pub plate_thickness: f64,
-    /// MuJoCo's noslip iterations (remove sticking creep; they also bias the friction
-    /// direction of mixed slips, see `identify-ls`).
+    /// MuJoCo's noslip iterations (remove sticking creep; `identify-ls --noslip 0` meets the
+    /// same sliding wrenches).
     pub noslip_iterations: u32,
     /// MuJoCo's `impratio` (friction-to-normal impedance ratio of elliptic cones).
     pub impratio: f64,
@@ -179,18 +224,63 @@ impl TestbedParams {
                         .collect::<Vec<_>>()
                         .join("\n              ")
                 }
+                PadModel::PressurePatch => {
+                    // the top pad's points sit in its pivot body, whose origin is the contact
+                    // centre on the plate's top face
+                    let rs = 0.125 * a;
+                    let z = if up { rs } else { -(0.5 * h + rs) };
+                    let m = 0.02 / PRESSURE_PATCH_POINTS as f64;
+                    pressure_patch_points(a)
+                        .iter()
+                        .enumerate()
+                        .map(|(k, [x, y])| {
+                            format!(
+                                r#"<geom name="{name}_{k}" type="sphere" pos="{x} {y} {z}" size="{rs}" mass="{m}" condim="3" friction="{mu} 0 0" priority="1" solref="{PRESSURE_PATCH_SOLREF} 1" solimp="{PRESSURE_PATCH_IMPEDANCE} {PRESSURE_PATCH_IMPEDANCE} 0.001" contype="2" conaffinity="1" rgba="{rgba}"/>"#
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join("\n                ")
+                }
             }
         };
+        // the pressure patch: the top pad on a pivot (hinges about x and y at its contact
+        // centre), the plate free to tilt about its CM
+        let tilting = self.pad_model == PadModel::PressurePatch;
+        let pad_top = if tilting {
+            // the slide carries the pivot: it needs a mass of its own (gravity-compensated)
+            format!(
+                r#"<inertial pos="0 0 0" mass="0.005" diaginertia="1e-7 1e-7 1e-7"/>
+              <body name="pad_top_pivot" pos="0 0 {z}" gravcomp="1">
+                <joint name="pad_top_pivot_x" type="hinge" axis="1 0 0" armature="1e-4" damping="1e-3"/>
+                <joint name="pad_top_pivot_y" type="hinge" axis="0 1 0" armature="1e-4" damping="1e-3"/>
+                {geoms}
+              </body>"#,
+                z = 0.5 * h,
+                geoms = pad("pad_top", true, "0.9 0.4 0.2 1")
+            )
+        } else {
+            pad("pad_top", true, "0.9 0.4 0.2 1")
+        };
+        let plate_tilt = if tilting {
+            r#"
+              <joint name="plate_tilt_x" type="hinge" axis="1 0 0"/>
+              <joint name="plate_tilt_y" type="hinge" axis="0 1 0"/>"#
+        } else {
+            ""
+        };
+        // the keyframe's qpos: the arm, then zeros for the press, pivot and plate joints
+        let n_zeros = if tilting { 9 } else { 5 };
         let key = keyframe
             .map(|q| {
                 format!(
                     r#"
   <keyframe>
-    <key name="pinch_at_rest" qpos="{} {} {} 0 0 0 0 0" ctrl="0 0 0 {}"/>
+    <key name="pinch_at_rest" qpos="{} {} {}{}" ctrl="0 0 0 {}"/>
   </keyframe>"#,
                     q[0],
                     q[1],
                     q[2],
+                    " 0".repeat(n_zeros),
                     -self.press_force()
                 )
             })
@@ -228,7 +318,7 @@ impl TestbedParams {
               <joint name="plate_x" type="slide" axis="1 0 0"/>
               <joint name="plate_y" type="slide" axis="0 1 0"/>
               <joint name="plate_theta" type="hinge" axis="0 0 1"/>
-              <joint name="plate_z" type="slide" axis="0 0 1"/>
+              <joint name="plate_z" type="slide" axis="0 0 1"/>{plate_tilt}
               <inertial pos="0 0 0" mass="{m}" diaginertia="{ixy} {ixy} {izz}"/>
               <geom name="plate" type="box" size="0.06 0.045 {hh}" friction="0 0 0" contype="1" conaffinity="2" mass="0" rgba="0.9 0.9 0.3 0.8"/>
             </body>
@@ -262,7 +352,7 @@ impl TestbedParams {
             c3 = cap(l3, 0.02, self.link_mass[2]),
             tool = self.arm.tool_angle,
             pad_bottom = pad("pad_bottom", false, "0.2 0.4 0.9 1"),
-            pad_top = pad("pad_top", true, "0.9 0.4 0.2 1"),
+            pad_top = pad_top,
             hh = 0.5 * h,
             m = p.m,
             t0 = self.torque_limit[0],
@@ -272,5 +362,48 @@ impl TestbedParams {
             t1n = -self.torque_limit[1],
             t2n = -self.torque_limit[2],
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pressure_patch_points_have_the_disks_moments() {
+        let a = 0.0254;
+        let pts = pressure_patch_points(a);
+        assert_eq!(pts.len(), PRESSURE_PATCH_POINTS);
+        let n = pts.len() as f64;
+        let mean_r = pts.iter().map(|p| p[0].hypot(p[1])).sum::<f64>() / n;
+        assert!((mean_r / (2.0 * a / 3.0) - 1.0).abs() < 1e-12, "{mean_r}");
+        // per unit pressure, each point stands for πa²/n: the second moment about any axis
+        // through the centre is within 2 % of the disk's πa⁴/4, the first moment zero
+        for t in [0.0, 0.4, 1.3] {
+            let (s, c) = f64::sin_cos(t);
+            let y = |p: &[f64; 2]| -s * p[0] + c * p[1];
+            let m1: f64 = pts.iter().map(y).sum();
+            let m2: f64 = pts.iter().map(|p| y(p).powi(2)).sum::<f64>() / n;
+            assert!(m1.abs() < 1e-15, "{m1}");
+            assert!((m2 / (a * a / 4.0) - 1.0).abs() < 0.02, "{m2}");
+        }
+        assert!(pts.iter().all(|p| p[0].hypot(p[1]) < a));
+    }
+
+    #[test]
+    fn every_pad_model_loads_with_its_keyframe() {
+        for pad_model in [
+            PadModel::SoftSphere,
+            PadModel::Patch,
+            PadModel::PressurePatch,
+        ] {
+            let p = TestbedParams {
+                pad_model,
+                ..TestbedParams::default()
+            };
+            let xml = p.mjcf(Some(KEYFRAME_Q));
+            mujoco_rs::prelude::MjModel::from_xml_string(&xml)
+                .unwrap_or_else(|e| panic!("{pad_model:?}: {e}"));
+        }
     }
 }
