@@ -293,3 +293,46 @@ fn repeatability_batch_summarises_ten_seeded_trials() {
     let again = run_batch(&s).unwrap();
     assert_eq!(again.reports[3].final_error_mm, b.reports[3].final_error_mm);
 }
+
+#[test]
+fn a_bare_scenario_name_is_looked_up_in_scenarios() {
+    let dir = std::env::temp_dir().join(format!("slidegrasp-lookup-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    // refused when read (an unknown key), so that nothing is planned: the message names the
+    // file that was found and the key
+    std::fs::write(
+        dir.join("scenarios/looked-up.toml"),
+        "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\nbogus = 1\n",
+    )
+    .unwrap();
+    for name in ["looked-up.toml", "looked-up"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+            .current_dir(&dir)
+            .args(["scenario", name, "--no-record"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains("scenario: scenarios/looked-up.toml") && err.contains("bogus"),
+            "{name}: {err}"
+        );
+    }
+    // a file in the working directory is read as given, and a missing one is named as given
+    std::fs::write(dir.join("looked-up.toml"), "[grasp\n").unwrap();
+    for (name, says) in [
+        ("looked-up.toml", "invalid scenario"),
+        ("missing.toml", "missing.toml"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+            .current_dir(&dir)
+            .args(["scenario", name, "--no-record"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(!err.contains("scenarios/"), "{name}: {err}");
+        assert!(err.contains(says), "{name}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

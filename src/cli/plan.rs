@@ -181,24 +181,7 @@ fn write_csv(plan: &Plan, path: &PathBuf, force: bool) -> Result<(), CliError> {
 /// The plan's report, and whether there is a plan (`false`: the `--json` verdict of a goal
 /// without one, exit code 1).
 pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
-    crate::error::check::positive("mu", args.mu)?;
-    crate::error::check::positive("rate", args.rate)?;
-    let req = PlanRequest {
-        r_init: pose(args.init),
-        r_goal: pose(args.goal),
-        params: PinchParams {
-            mu: args.mu,
-            ..PinchParams::default()
-        },
-        arm: ArmConfig::default(),
-        options: PlannerOptions {
-            objective: args.objective,
-            margin: args.margin,
-            rate: args.rate,
-            align_slide_start: !args.no_align,
-            ..PlannerOptions::default()
-        },
-    };
+    let req = args.request()?;
     if let Some(path) = &args.out
         && path.exists()
         && !args.force
@@ -219,8 +202,51 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
         Some(w) => plan_warm(&req, w),
         None => plan(&req),
     };
-    // with --json, a goal without a plan gets a JSON verdict too (the message still goes to
-    // stderr, and the exit code is 1)
+    let p = match planned {
+        Ok(p) => p,
+        Err(e) => return no_plan(args, e, max_mu),
+    };
+    if let Some(path) = &args.out {
+        write_csv(&p, path, args.force)?;
+    }
+    let json = plan_json(args, &p, &max_mu);
+    let text = plan_text(args, &p, &max_mu);
+    Ok((Report { json, text }, true))
+}
+
+impl PlanArgs {
+    /// The planning request of the command line's grasps, μ and options; refuses a μ or
+    /// rate that is not positive (the planner checks the rest, [`PlanRequest::validate`]).
+    pub fn request(&self) -> Result<PlanRequest, CliError> {
+        crate::error::check::positive("mu", self.mu)?;
+        crate::error::check::positive("rate", self.rate)?;
+        Ok(PlanRequest {
+            r_init: pose(self.init),
+            r_goal: pose(self.goal),
+            params: PinchParams {
+                mu: self.mu,
+                ..PinchParams::default()
+            },
+            arm: ArmConfig::default(),
+            options: PlannerOptions {
+                objective: self.objective,
+                margin: self.margin,
+                rate: self.rate,
+                align_slide_start: !self.no_align,
+                ..PlannerOptions::default()
+            },
+        })
+    }
+}
+
+/// A goal without a plan: with --json, an infeasible goal or a failed forward check gets a
+/// JSON verdict (the message still goes to stderr, and the exit code is 1); otherwise the
+/// error, with the largest feasible μ if it was asked for.
+fn no_plan(
+    args: &PlanArgs,
+    e: Error,
+    max_mu: Option<serde_json::Value>,
+) -> Result<(Report, bool), CliError> {
     let message = |e: &Error| match &max_mu {
         Some(m) => format!("{e}; largest feasible: {m}"),
         None => e.to_string(),
@@ -232,43 +258,33 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
         json["max_mu"] = max_mu.clone().unwrap_or_default();
         Ok((Report { json, text }, false))
     };
-    let p = match planned {
-        Ok(p) => p,
-        Err(
-            ref e @ Error::Infeasible {
-                ref binding,
-                violation,
-            },
-        ) if args.json => {
-            return verdict(
-                e,
-                json!({"status": "infeasible", "binding": binding, "violation": violation}),
-            );
-        }
-        Err(
-            ref e @ Error::ForwardCheckFailed {
-                error_mm,
-                error_deg,
-                ..
-            },
-        ) if args.json => {
-            return verdict(
-                e,
-                json!({"status": "forward-check-failed",
-                    "forward_error_mm": error_mm, "forward_error_deg": error_deg}),
-            );
-        }
-        Err(e @ Error::Infeasible { .. }) if max_mu.is_some() => {
-            return Err(CliError::Failed(message(&e)));
-        }
-        Err(e) => return Err(e.into()),
-    };
-    if let Some(path) = &args.out {
-        write_csv(&p, path, args.force)?;
+    match e {
+        Error::Infeasible {
+            ref binding,
+            violation,
+        } if args.json => verdict(
+            &e,
+            json!({"status": "infeasible", "binding": binding, "violation": violation}),
+        ),
+        Error::ForwardCheckFailed {
+            error_mm,
+            error_deg,
+            ..
+        } if args.json => verdict(
+            &e,
+            json!({"status": "forward-check-failed",
+                "forward_error_mm": error_mm, "forward_error_deg": error_deg}),
+        ),
+        Error::Infeasible { .. } if max_mu.is_some() => Err(CliError::Failed(message(&e))),
+        e => Err(e.into()),
     }
+}
+
+/// The plan as one JSON object.
+fn plan_json(args: &PlanArgs, p: &Plan, max_mu: &Option<serde_json::Value>) -> serde_json::Value {
     let s = &p.sensitivity;
     let warm_out = p.warm_start();
-    let json = json!({
+    json!({
         "status": p.status,
         "objective": args.objective,
         "t1": p.vars.t1, "t2": p.vars.t2, "t3": p.vars.t3,
@@ -303,12 +319,17 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
                 .collect::<Vec<_>>(),
         },
         "paper": {"t1": 0.64, "t2": 0.29, "t3": 1.33},
-    });
+    })
+}
+
+/// The plan for a terminal.
+fn plan_text(args: &PlanArgs, p: &Plan, max_mu: &Option<serde_json::Value>) -> String {
+    let s = &p.sensitivity;
     let e = |c: &Result<ForwardCheck, String>| match c {
         Ok(f) => format!("{:.2} mm / {:.2} deg", f.error_mm, f.error_deg),
         Err(e) => format!("failed: {e}"),
     };
-    let text = format!(
+    format!(
         "plan ({:?}, mu = {}): T1 = {:.3} s, T2 = {:.3} s, T3 = {:.3} s (paper: 0.64 / 0.29 / 1.33 s)\n\
          solved in {:.1} ms ({} SQP iterations + {} refining, {} evaluations, {} starts{}); max utilization {:.3}\n\
          forward check: {:.4} mm / {:.4} deg\n\
@@ -340,6 +361,5 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
             .map(|m| format!("largest feasible mu: {m}\n"))
             .unwrap_or_default(),
         d = s.delta * 100.0,
-    );
-    Ok((Report { json, text }, true))
+    )
 }

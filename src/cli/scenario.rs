@@ -1,5 +1,5 @@
 //! `slidegrasp scenario`.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use serde_json::json;
@@ -11,7 +11,9 @@ use crate::scenario::{Scenario, ScenarioReport, Verdict, run};
 /// Arguments of `scenario`.
 #[derive(Debug, Args)]
 pub struct ScenarioArgs {
-    /// The scenario file (TOML; see scenarios/ and the README for the schema).
+    /// The scenario file (TOML; see scenarios/ and the README for the schema). A bare name
+    /// that is not a file in the working directory is looked up in ./scenarios/ (`repos.toml`
+    /// or `repos`: scenarios/repos.toml).
     pub file: PathBuf,
     /// Also write the report (per-iteration table, success, final errors) as JSON here.
     #[arg(long)]
@@ -45,12 +47,40 @@ fn fresh(path: PathBuf) -> PathBuf {
         .unwrap_or(path)
 }
 
-/// Reads and validates a scenario file; refuses an existing `report` unless `force`.
-fn load(
-    file: &std::path::Path,
-    report: Option<&std::path::Path>,
-    force: bool,
-) -> Result<Scenario, CliError> {
+/// The directory a bare scenario name is looked up in (relative to the working directory).
+const SCENARIO_DIR: &str = "scenarios";
+
+/// The file `file` names: itself if it exists or has a directory part, else the first of
+/// `scenarios/<file>` and `scenarios/<file>.toml` (without an extension) that exists, else
+/// `file` (whose read then fails with the system's message).
+pub fn resolve_scenario(file: &Path) -> PathBuf {
+    let bare = file.parent().is_none_or(|p| p.as_os_str().is_empty());
+    if file.exists() || !bare {
+        return file.to_path_buf();
+    }
+    let dir = Path::new(SCENARIO_DIR);
+    let mut candidates = vec![dir.join(file)];
+    if file.extension().is_none() {
+        candidates.push(dir.join(file).with_extension("toml"));
+    }
+    candidates
+        .into_iter()
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| file.to_path_buf())
+}
+
+/// Reads and validates a scenario file (a bare name found by [`resolve_scenario`], which
+/// stderr then names); refuses an existing `report` unless `force`.
+fn load(file: &Path, report: Option<&Path>, force: bool) -> Result<Scenario, CliError> {
+    let resolved = resolve_scenario(file);
+    if resolved != file {
+        eprintln!(
+            "scenario: {} ({} is not a file here)",
+            resolved.display(),
+            file.display()
+        );
+    }
+    let file = resolved.as_path();
     let text = std::fs::read_to_string(file)
         .map_err(|e| CliError::Input(format!("invalid scenario = {}: {e}", file.display())))?;
     let name = file
@@ -73,7 +103,7 @@ fn load(
 /// Serializes `report` and writes it to `path` if given.
 fn save_json<T: serde::Serialize>(
     report: &T,
-    path: Option<&std::path::Path>,
+    path: Option<&Path>,
 ) -> Result<serde_json::Value, CliError> {
     let json = serde_json::to_value(report).map_err(|e| CliError::Failed(e.to_string()))?;
     if let Some(path) = path {
@@ -172,7 +202,8 @@ fn table(s: &Scenario, r: &ScenarioReport) -> String {
 /// Arguments of `batch`.
 #[derive(Debug, Args)]
 pub struct BatchArgs {
-    /// A scenario file with a `[batch]` section (trials, spread_mm, spread_deg).
+    /// A scenario file with a `[batch]` section (trials, spread_mm, spread_deg); a bare name
+    /// is looked up in ./scenarios/ as for `scenario`.
     pub file: PathBuf,
     /// Also write the batch report as JSON here.
     #[arg(long)]

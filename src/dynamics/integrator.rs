@@ -189,6 +189,143 @@ impl Integrator<'_> {
             },
         )
     }
+
+    /// A sticking step from `t` to `t1` at grasp `r_b`: to `t1` if the grasp holds there, else
+    /// to the onset (bisected) and the mode entered there. (time, mode, the slip event.)
+    fn stick_step(
+        &self,
+        piece: usize,
+        t: f64,
+        t1: f64,
+        r_b: Vector3<f64>,
+    ) -> Result<(f64, Mode, Option<SlipEvent>)> {
+        if self.utilization(piece, t1, &r_b)? <= 1.0 {
+            return Ok((t1, Mode::Stick { r_b }, None));
+        }
+        let (mut lo, mut hi) = (t, t1);
+        while hi - lo > 1e-13 * (1.0 + t.abs()) {
+            let mid = 0.5 * (lo + hi);
+            if self.utilization(piece, mid, &r_b)? <= 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let t = hi;
+        let mode = self.zero_slip_mode(piece, t, &r_b)?;
+        let event = matches!(mode, Mode::Slip { .. }).then_some(SlipEvent {
+            t,
+            mode: ContactMode::Slip,
+            r_b,
+        });
+        Ok((t, mode, event))
+    }
+
+    /// A slipping step of `h` from `t` (ending at `t1`): RK4 if every stage keeps sliding
+    /// forward, else to the instant the slip stops (bisected) and the mode entered there.
+    /// `zero_length_events` counts the consecutive stops at the step's start (an error after
+    /// eight). (time, mode, the event.)
+    #[allow(clippy::too_many_arguments)]
+    fn slip_step(
+        &self,
+        piece: usize,
+        t: f64,
+        h: f64,
+        t1: f64,
+        object: ObjectState,
+        onset: Option<Vector3<f64>>,
+        zero_length_events: &mut usize,
+    ) -> Result<(f64, Mode, Option<SlipEvent>)> {
+        let hs = self.hand.state(piece, t);
+        let (_, nu0) = relative_twist(&object, &hs.q, &hs.qd);
+        let reference = match onset {
+            Some(d) if slip_speed(self.model, &nu0) <= ZERO_SLIP => d,
+            _ => nu0,
+        };
+        let step = self.rk4(piece, t, &object, onset, h)?;
+        if self.keeps_sliding(&step, &reference) {
+            *zero_length_events = 0;
+            let mode = Mode::Slip {
+                object: step.end,
+                onset,
+            };
+            return Ok((t1, mode, None));
+        }
+        let (mut lo, mut hi) = (0.0, h);
+        while hi - lo > 1e-13 * (1.0 + t.abs()) {
+            let mid = 0.5 * (lo + hi);
+            if self.keeps_sliding(&self.rk4(piece, t, &object, onset, mid)?, &reference) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let stopped = if lo > 0.0 {
+            self.rk4(piece, t, &object, onset, lo)?.end
+        } else {
+            object
+        };
+        let t = t + lo;
+        if lo == 0.0 {
+            *zero_length_events += 1;
+            if *zero_length_events > 8 {
+                return Err(Error::SolverFailed {
+                    solver: "stick/slip integrator",
+                    status: format!("slip cannot start or stop at t = {t} s"),
+                });
+            }
+        }
+        let r_b = stopped.relative_pose(&self.hand.state(piece, t).q);
+        let mode = self.zero_slip_mode(piece, t, &r_b)?;
+        let event = SlipEvent {
+            t,
+            mode: match mode {
+                Mode::Stick { .. } => ContactMode::Stick,
+                Mode::Slip { .. } => ContactMode::Slip,
+            },
+            r_b,
+        };
+        Ok((t, mode, Some(event)))
+    }
+}
+
+/// The object, hand and contact mode at `t` in `mode`.
+fn state_of(
+    hand: &dyn HandTrajectory,
+    mode: &Mode,
+    piece: usize,
+    t: f64,
+) -> (ObjectState, HandState, ContactMode) {
+    let hs = hand.state(piece, t);
+    match mode {
+        Mode::Stick { r_b } => (stuck_object(&hs, r_b).0, hs, ContactMode::Stick),
+        Mode::Slip { object, .. } => (*object, hs, ContactMode::Slip),
+    }
+}
+
+/// The samples, one per `interval` (every call with `interval` 0).
+struct Recorder<'a> {
+    hand: &'a dyn HandTrajectory,
+    interval: f64,
+    next_sample: f64,
+    samples: Vec<Sample>,
+}
+
+impl Recorder<'_> {
+    /// A sample at `t` if one is due (or `force`).
+    fn record(&mut self, mode: &Mode, piece: usize, t: f64, force: bool) {
+        if force || t >= self.next_sample - 1e-12 {
+            let (object, hs, m) = state_of(self.hand, mode, piece, t);
+            self.samples.push(Sample {
+                t,
+                mode: m,
+                object,
+                hand: hs,
+                r_b: object.relative_pose(&hs.q),
+            });
+            self.next_sample = t + self.interval;
+        }
+    }
 }
 
 /// Integrates the object from sticking at body-frame grasp `r_b0` (moving with the hand) at
@@ -217,29 +354,13 @@ pub fn simulate(
     let it = Integrator { model, hand };
     let mut t = knots[0];
     let mut mode = Mode::Stick { r_b: *r_b0 };
-    let mut samples = Vec::new();
+    let mut rec = Recorder {
+        hand,
+        interval: opts.sample_interval,
+        next_sample: t,
+        samples: Vec::new(),
+    };
     let mut events = Vec::new();
-    let mut next_sample = t;
-    let state_of = |mode: &Mode, piece: usize, t: f64| -> (ObjectState, HandState, ContactMode) {
-        let hs = hand.state(piece, t);
-        match mode {
-            Mode::Stick { r_b } => (stuck_object(&hs, r_b).0, hs, ContactMode::Stick),
-            Mode::Slip { object, .. } => (*object, hs, ContactMode::Slip),
-        }
-    };
-    let mut record = |mode: &Mode, piece: usize, t: f64, force: bool, samples: &mut Vec<Sample>| {
-        if force || t >= next_sample - 1e-12 {
-            let (object, hs, m) = state_of(mode, piece, t);
-            samples.push(Sample {
-                t,
-                mode: m,
-                object,
-                hand: hs,
-                r_b: object.relative_pose(&hs.q),
-            });
-            next_sample = t + opts.sample_interval;
-        }
-    };
     let mut zero_length_events = 0usize;
     let last_piece = knots.len() - 2;
     for piece in 0..=last_piece {
@@ -257,98 +378,26 @@ pub fn simulate(
             }
         }
         if piece == 0 {
-            record(&mode, piece, t, true, &mut samples);
+            rec.record(&mode, piece, t, true);
         }
         while t < t_end {
             let h = (t_end - t).min(opts.step);
-            let last = h == t_end - t;
-            match mode {
-                Mode::Stick { r_b } => {
-                    let t1 = if last { t_end } else { t + h };
-                    if it.utilization(piece, t1, &r_b)? <= 1.0 {
-                        t = t1;
-                    } else {
-                        let (mut lo, mut hi) = (t, t1);
-                        while hi - lo > 1e-13 * (1.0 + t.abs()) {
-                            let mid = 0.5 * (lo + hi);
-                            if it.utilization(piece, mid, &r_b)? <= 1.0 {
-                                lo = mid;
-                            } else {
-                                hi = mid;
-                            }
-                        }
-                        t = hi;
-                        mode = it.zero_slip_mode(piece, t, &r_b)?;
-                        if matches!(mode, Mode::Slip { .. }) {
-                            events.push(SlipEvent {
-                                t,
-                                mode: ContactMode::Slip,
-                                r_b,
-                            });
-                        }
-                    }
-                }
+            let t1 = if h == t_end - t { t_end } else { t + h };
+            let (t_next, mode_next, event) = match mode {
+                Mode::Stick { r_b } => it.stick_step(piece, t, t1, r_b)?,
                 Mode::Slip { object, onset } => {
-                    let hs = hand.state(piece, t);
-                    let (_, nu0) = relative_twist(&object, &hs.q, &hs.qd);
-                    let reference = match onset {
-                        Some(d) if slip_speed(model, &nu0) <= ZERO_SLIP => d,
-                        _ => nu0,
-                    };
-                    let step = it.rk4(piece, t, &object, onset, h)?;
-                    if it.keeps_sliding(&step, &reference) {
-                        t = if last { t_end } else { t + h };
-                        mode = Mode::Slip {
-                            object: step.end,
-                            onset,
-                        };
-                        zero_length_events = 0;
-                    } else {
-                        let (mut lo, mut hi) = (0.0, h);
-                        while hi - lo > 1e-13 * (1.0 + t.abs()) {
-                            let mid = 0.5 * (lo + hi);
-                            if it.keeps_sliding(&it.rk4(piece, t, &object, onset, mid)?, &reference)
-                            {
-                                lo = mid;
-                            } else {
-                                hi = mid;
-                            }
-                        }
-                        let stopped = if lo > 0.0 {
-                            it.rk4(piece, t, &object, onset, lo)?.end
-                        } else {
-                            object
-                        };
-                        t += lo;
-                        if lo == 0.0 {
-                            zero_length_events += 1;
-                            if zero_length_events > 8 {
-                                return Err(Error::SolverFailed {
-                                    solver: "stick/slip integrator",
-                                    status: format!("slip cannot start or stop at t = {t} s"),
-                                });
-                            }
-                        }
-                        let r_b = stopped.relative_pose(&hand.state(piece, t).q);
-                        mode = it.zero_slip_mode(piece, t, &r_b)?;
-                        events.push(SlipEvent {
-                            t,
-                            mode: match mode {
-                                Mode::Stick { .. } => ContactMode::Stick,
-                                Mode::Slip { .. } => ContactMode::Slip,
-                            },
-                            r_b,
-                        });
-                    }
+                    it.slip_step(piece, t, h, t1, object, onset, &mut zero_length_events)?
                 }
-            }
-            record(&mode, piece, t, false, &mut samples);
+            };
+            (t, mode) = (t_next, mode_next);
+            events.extend(event);
+            rec.record(&mode, piece, t, false);
         }
     }
-    record(&mode, last_piece, t, true, &mut samples);
-    let (final_object, hs, final_mode) = state_of(&mode, last_piece, t);
+    rec.record(&mode, last_piece, t, true);
+    let (final_object, hs, final_mode) = state_of(hand, &mode, last_piece, t);
     Ok(Simulation {
-        samples,
+        samples: rec.samples,
         events,
         final_object,
         final_r_b: final_object.relative_pose(&hs.q),

@@ -4,43 +4,9 @@ use std::sync::OnceLock;
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use super::ellipsoid::EllipsoidLs;
+use super::contact::{Contact, Utilization, UtilizationMethod};
 use super::wrench::{transform_wrench_to_body, wrench_map};
 use crate::error::{Error, Result};
-
-/// One finger contact of a grasp: where it is and what it can resist.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Contact {
-    /// Contact centre relative to the object CM, world-aligned axes (`[x_rf, y_rf]` of eq. 11), m.
-    pub r_f: Vector2<f64>,
-    /// The contact's limit surface in 𝓕⁺ (world-aligned axes at the contact centre).
-    pub ls: EllipsoidLs,
-}
-
-/// How a utilization was computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum UtilizationMethod {
-    /// Newton's method on the dual `max_y wᵀy / h(y)`, certified by the rebuilt primal.
-    DualNewton,
-    /// The SOCP `min s : Σ Gᵢfᵢ = w, ‖Lᵢfᵢ‖ ≤ s`, solved by clarabel.
-    Socp,
-}
-
-/// The friction utilization of a wrench: `s ≤ 1` means the grasp can hold it without slip.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Utilization {
-    /// The gauge `s(w)`: the smallest s with `w ∈ s·GLS`.
-    pub s: f64,
-    /// A set of contact wrenches (each in its 𝓕ᵢ⁺) with `Σ Gᵢ fᵢ = w` and `fᵢᵀAᵢfᵢ ≤ s²`.
-    pub forces: Vec<Vector3<f64>>,
-    /// `∂s/∂w` (frame 𝓑⁺): by the envelope theorem on `s(w) = max_y wᵀy / h(y)` it is
-    /// `s·y*` with the dual optimum scaled to `wᵀy* = 1`, so `∇s·w = s` (s is a gauge).
-    /// Zero at `w = 0`, where it is a subgradient.
-    pub gradient: Vector3<f64>,
-    /// Which solver produced it.
-    pub method: UtilizationMethod,
-}
 
 /// The grasp limit surface of n contacts (eq. 12) in frame 𝓑⁺.
 #[derive(Debug, Clone)]
@@ -152,7 +118,7 @@ impl GraspLimitSurface {
         }
         match method {
             UtilizationMethod::DualNewton => self.utilization_dual_newton(w),
-            UtilizationMethod::Socp => super::socp::utilization_socp(self, w),
+            UtilizationMethod::Socp => super::socp::utilization_socp(&self.contacts, w),
         }
     }
 
@@ -174,59 +140,8 @@ impl GraspLimitSurface {
         let (n1, n2) = orthonormal_complement(&u);
         let y_of = |z: &Vector2<f64>| u + n1 * z.x + n2 * z.y;
         let h_of = |y: &Vector3<f64>| -> f64 { b_scaled.iter().map(|b| (b * y).norm()).sum() };
-        let mut z = Vector2::zeros();
-        let mut converged = false;
-        for _ in 0..NEWTON_MAX_ITER {
-            let y = y_of(&z);
-            let mut grad = Vector3::zeros();
-            let mut hess = Matrix3::zeros();
-            let mut h = 0.0;
-            for b in b_scaled {
-                let bi = b * y;
-                let n = bi.norm();
-                h += n;
-                grad += b.transpose() * bi / n;
-                let p = (Matrix3::identity() - bi * bi.transpose() / (n * n)) / n;
-                hess += b.transpose() * p * b;
-            }
-            let nmat = nalgebra::Matrix3x2::from_columns(&[n1, n2]);
-            let g = nmat.transpose() * grad;
-            let hz: Matrix2<f64> = nmat.transpose() * hess * nmat;
-            if g.norm() <= 1e-13 * h {
-                converged = true;
-                break;
-            }
-            let step = match hz.cholesky() {
-                Some(ch) => -ch.solve(&g),
-                None => -g,
-            };
-            let slope = g.dot(&step);
-            // Near the optimum the predicted decrease drops below the rounding of h: take the
-            // full Newton step there (quadratic convergence), else backtrack (Armijo).
-            if -slope <= 1e-12 * h {
-                z += step;
-                continue;
-            }
-            let mut t = 1.0;
-            let mut accepted = false;
-            for _ in 0..40 {
-                let trial = z + step * t;
-                if h_of(&y_of(&trial)) <= h + 1e-4 * t * slope {
-                    z = trial;
-                    accepted = true;
-                    break;
-                }
-                t *= 0.5;
-            }
-            if !accepted {
-                break;
-            }
-        }
-        if !converged {
-            return Err(fail(format!(
-                "no convergence in {NEWTON_MAX_ITER} iterations"
-            )));
-        }
+        let z = minimize_on_plane(b_scaled, &u, &n1, &n2)
+            .ok_or_else(|| fail(format!("no convergence in {NEWTON_MAX_ITER} iterations")))?;
         let y_s = y_of(&z);
         let h = h_of(&y_s);
         // y = S ỹ / |w̃| satisfies wᵀy = 1 and h(y) = h(ỹ)/|w̃|.
@@ -290,7 +205,7 @@ impl GraspLimitSurface {
             solver: "slip onset",
             status: "singular mass matrix".into(),
         })?;
-        let f = super::socp::project_socp(self, &m_inv, w_req)?;
+        let f = super::socp::project_socp(&self.contacts, &m_inv, w_req)?;
         Ok(Some(m_inv * (w_req - f)))
     }
 
@@ -331,7 +246,7 @@ impl GraspLimitSurface {
         }
         // Newton stalled: the projection SOCP is the reference (slower, always convex); its
         // answer is polished by Newton when possible.
-        let f = super::socp::project_socp(self, &m_inv, w_req)?;
+        let f = super::socp::project_socp(&self.contacts, &m_inv, w_req)?;
         let d = m_inv * (w_req - f);
         if d.norm() == 0.0 {
             return Err(fail(
@@ -397,6 +312,66 @@ impl GraspLimitSurface {
         let grad = m * d + self.sliding_wrench(&d) - w_req;
         (grad.norm() <= 1e-8 * scale).then_some(d)
     }
+}
+
+/// Newton with backtracking on `z ↦ h(u + n₁z₁ + n₂z₂)`, `h(ỹ) = Σ ‖Bᵢỹ‖` over the `b_scaled`
+/// factors: the dual `min h(y) s.t. wᵀy = 1` on the plane through `u = w/|w|` spanned by its
+/// orthonormal complement. `None` unless the gradient vanishes to 1e-13 of h.
+fn minimize_on_plane(
+    b_scaled: &[Matrix3<f64>],
+    u: &Vector3<f64>,
+    n1: &Vector3<f64>,
+    n2: &Vector3<f64>,
+) -> Option<Vector2<f64>> {
+    let y_of = |z: &Vector2<f64>| u + n1 * z.x + n2 * z.y;
+    let h_of = |y: &Vector3<f64>| -> f64 { b_scaled.iter().map(|b| (b * y).norm()).sum() };
+    let nmat = nalgebra::Matrix3x2::from_columns(&[*n1, *n2]);
+    let mut z = Vector2::zeros();
+    for _ in 0..NEWTON_MAX_ITER {
+        let y = y_of(&z);
+        let mut grad = Vector3::zeros();
+        let mut hess = Matrix3::zeros();
+        let mut h = 0.0;
+        for b in b_scaled {
+            let bi = b * y;
+            let n = bi.norm();
+            h += n;
+            grad += b.transpose() * bi / n;
+            let p = (Matrix3::identity() - bi * bi.transpose() / (n * n)) / n;
+            hess += b.transpose() * p * b;
+        }
+        let g = nmat.transpose() * grad;
+        let hz: Matrix2<f64> = nmat.transpose() * hess * nmat;
+        if g.norm() <= 1e-13 * h {
+            return Some(z);
+        }
+        let step = match hz.cholesky() {
+            Some(ch) => -ch.solve(&g),
+            None => -g,
+        };
+        let slope = g.dot(&step);
+        // Near the optimum the predicted decrease drops below the rounding of h: take the
+        // full Newton step there (quadratic convergence), else backtrack (Armijo).
+        if -slope <= 1e-12 * h {
+            z += step;
+            continue;
+        }
+        let mut t = 1.0;
+        let mut accepted = false;
+        for _ in 0..40 {
+            let trial = z + step * t;
+            if h_of(&y_of(&trial)) <= h + 1e-4 * t * slope {
+                z = trial;
+                accepted = true;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !accepted {
+            return None;
+        }
+    }
+    None
 }
 
 /// Two unit vectors completing `u` to an orthonormal basis.

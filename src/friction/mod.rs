@@ -27,13 +27,15 @@
 //! [`UtilizationMethod::DualNewton`], Newton's method on the dual `s(w) = max_y wᵀy / h(y)`
 //! (a smooth convex problem in two variables), certified by rebuilding the primal forces.
 
+mod contact;
 mod ellipsoid;
 mod grasp;
 mod socp;
 mod wrench;
 
+pub use contact::{Contact, Utilization, UtilizationMethod};
 pub use ellipsoid::EllipsoidLs;
-pub use grasp::{Contact, GraspLimitSurface, Utilization, UtilizationMethod};
+pub use grasp::GraspLimitSurface;
 // the SQP's subproblems use clarabel unless the `quadprog` feature replaces it
 #[cfg(not(feature = "quadprog"))]
 pub(crate) use socp::{Accuracy, solve_conic};

@@ -9,7 +9,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{Matrix3, Vector3};
 
-use super::grasp::{GraspLimitSurface, Utilization, UtilizationMethod};
+use super::contact::{Contact, Utilization, UtilizationMethod};
 use super::wrench::{transform_wrench_to_body, wrench_map};
 use crate::error::{Error, Result};
 
@@ -91,14 +91,14 @@ pub(crate) fn solve_conic(
 /// so six entries a block), where column 0 holds t (`with_t`) or the cone's first entry is the
 /// constant `b[row] = 1` (radius 1).
 fn contact_cones(
-    gls: &GraspLimitSurface,
+    contacts: &[Contact],
     a: &mut Triplets,
     b: &mut [f64],
     row0: usize,
     with_t: bool,
     solver: &'static str,
 ) -> Result<()> {
-    for (i, c) in gls.contacts().iter().enumerate() {
+    for (i, c) in contacts.iter().enumerate() {
         let row = row0 + 4 * i;
         if with_t {
             a.push(row, 0, -1.0);
@@ -117,22 +117,23 @@ fn contact_cones(
 const UTILIZATION: &str = "clarabel (friction-utilization SOCP)";
 const PROJECTION: &str = "clarabel (slip-onset projection SOCP)";
 
-fn unpack_forces(gls: &GraspLimitSurface, x: &[f64]) -> Vec<Vector3<f64>> {
-    (0..gls.contacts().len())
+fn unpack_forces(contacts: &[Contact], x: &[f64]) -> Vec<Vector3<f64>> {
+    (0..contacts.len())
         .map(|i| Vector3::new(x[1 + 3 * i], x[2 + 3 * i], x[3 + 3 * i]))
         .collect()
 }
 
-pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Result<Utilization> {
-    let n = gls.contacts().len();
+/// The friction utilization of `w` by the SOCP, for the grasp of `contacts`.
+pub(super) fn utilization_socp(contacts: &[Contact], w: &Vector3<f64>) -> Result<Utilization> {
+    let n = contacts.len();
     let nx = 1 + 3 * n;
     let mut a = Triplets::default();
     let mut b = vec![0.0; 3 + 4 * n];
     b[..3].copy_from_slice(w.as_slice());
-    for (i, c) in gls.contacts().iter().enumerate() {
+    for (i, c) in contacts.iter().enumerate() {
         a.block(0, 1 + 3 * i, &wrench_map(&c.r_f), 1.0);
     }
-    contact_cones(gls, &mut a, &mut b, 3, true, UTILIZATION)?;
+    contact_cones(contacts, &mut a, &mut b, 3, true, UTILIZATION)?;
     let mut q = vec![0.0; nx];
     q[0] = 1.0;
     let mut cones = vec![SupportedConeT::ZeroConeT(3)];
@@ -148,16 +149,17 @@ pub(super) fn utilization_socp(gls: &GraspLimitSurface, w: &Vector3<f64>) -> Res
     )?;
     Ok(Utilization {
         s: x[0],
-        forces: unpack_forces(gls, &x),
+        forces: unpack_forces(contacts, &x),
         // the optimal value's sensitivity to b = w is −z on the equality rows
         gradient: -Vector3::new(z[0], z[1], z[2]),
         method: UtilizationMethod::Socp,
     })
 }
 
-/// The GLS point nearest to `w` in the `M⁻¹` metric (the maximum-dissipation slip onset).
+/// The point of the GLS of `contacts` nearest to `w` in the `M⁻¹` metric (the
+/// maximum-dissipation slip onset).
 pub(super) fn project_socp(
-    gls: &GraspLimitSurface,
+    contacts: &[Contact],
     m_inv: &Matrix3<f64>,
     w: &Vector3<f64>,
 ) -> Result<Vector3<f64>> {
@@ -169,16 +171,16 @@ pub(super) fn project_socp(
         })?
         .l()
         .transpose();
-    let n = gls.contacts().len();
+    let n = contacts.len();
     let nx = 1 + 3 * n;
     let mut a = Triplets::default();
     let mut b = vec![0.0; 4 + 4 * n];
     a.push(0, 0, -1.0);
     b[1..4].copy_from_slice((c_t * w).as_slice());
-    for (i, c) in gls.contacts().iter().enumerate() {
+    for (i, c) in contacts.iter().enumerate() {
         a.block(1, 1 + 3 * i, &(c_t * wrench_map(&c.r_f)), 1.0);
     }
-    contact_cones(gls, &mut a, &mut b, 4, false, PROJECTION)?;
+    contact_cones(contacts, &mut a, &mut b, 4, false, PROJECTION)?;
     let mut q = vec![0.0; nx];
     q[0] = 1.0;
     let cones: Vec<_> = std::iter::repeat_n(SupportedConeT::SecondOrderConeT(4), n + 1).collect();
@@ -192,10 +194,9 @@ pub(super) fn project_socp(
         PROJECTION,
         Accuracy::Almost,
     )?;
-    Ok(gls
-        .contacts()
+    Ok(contacts
         .iter()
-        .zip(unpack_forces(gls, &x))
+        .zip(unpack_forces(contacts, &x))
         .map(|(c, f)| transform_wrench_to_body(&c.r_f, &f))
         .sum())
 }

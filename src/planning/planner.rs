@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::forward::{forward_check, sensitivity};
 use super::guess::{GuessSettings, candidates};
-use super::plan::{Plan, PlanSample, WarmStart};
+use super::plan::{ForwardCheck, Plan, PlanSample, WarmStart};
 use super::problem::{Friction, Problem, bounds_and_scale};
 use super::request::{CoarseSearch, PlanRequest, PlannerOptions, validate};
 use super::slide::SlideProfile;
@@ -58,136 +58,130 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         .map(|(r, pr)| Problem::new(r, &model, pr, &arm))
         .transpose()?;
     let search = coarse.as_ref().unwrap_or(&problem);
-    let p = &req.params;
+    let mut outcome = search_starts(req, warm, search, &problem)?;
+    let Some(found) = outcome.found.take() else {
+        return Err(no_plan_verdict(&problem, outcome)?);
+    };
+    let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
+    let Found {
+        report: rep,
+        refine_iterations,
+        traj,
+        forward,
+    } = found;
+    let vars = traj.vars;
+    let dense = resample(req, &traj, &arm, &problem)?;
+    let sensitivity = sensitivity(
+        &traj,
+        &req.params,
+        &req.r_init,
+        &req.r_goal,
+        o.sensitivity_delta,
+    );
+    Ok(Plan {
+        request: req.clone(),
+        vars,
+        status: rep.status,
+        iterations: rep.iterations,
+        refine_iterations,
+        evaluations: outcome.evaluations,
+        starts: outcome.starts,
+        objective_value: rep.objective,
+        solve_ms: start.elapsed().as_secs_f64() * 1e3,
+        optimize_ms,
+        max_utilization: dense.max_utilization,
+        max_joint_ratio: dense.max_joint_ratio,
+        lead_in: dense.lead_in,
+        samples: dense.samples,
+        forward,
+        sensitivity,
+        profile,
+        hessian: rep.hessian,
+    })
+}
+
+/// The first plan that passed its forward check.
+struct Found<'p> {
+    /// The SQP's answer on the full problem (with the search's iteration count when a
+    /// coarse search preceded it).
+    report: sqp::SqpReport,
+    /// The refinement's iterations on the full problem (0 without a coarse search).
+    refine_iterations: usize,
+    traj: Trajectory<'p>,
+    forward: ForwardCheck,
+}
+
+/// What the search over the starts ended with.
+struct SearchOutcome<'p> {
+    found: Option<Found<'p>>,
+    /// The least violating end point (refined where it was refined), for the verdict.
+    best: Option<sqp::SqpReport>,
+    /// The closest of the feasible plans that failed their forward check (miss in units of
+    /// the tolerances, error): the verdict if no start succeeds.
+    rejected: Option<(f64, Error)>,
+    /// The cold starts, least violating first, if the search reached them.
+    cold: Option<Vec<(f64, DesignVars)>>,
+    /// Starts tried.
+    starts: usize,
+    /// Function evaluations of all SQP runs.
+    evaluations: usize,
+}
+
+/// The search: the warm start first, if any, then the cold ones (built only when reached),
+/// each solved on `search` (refined on the full `problem` after a coarse search), until one
+/// gives a plan that passes its forward check or `max_starts` cold starts were tried.
+fn search_starts<'p>(
+    req: &PlanRequest,
+    warm: Option<&WarmStart>,
+    search: &Problem<'_>,
+    problem: &Problem<'p>,
+) -> Result<SearchOutcome<'p>> {
+    let o = req.options;
     let (lower, upper, scale) = bounds_and_scale();
-    // the physics-based starts, least violating first (not built when a warm start plans)
-    let cold_starts = || -> Vec<(f64, DesignVars)> {
-        let sum_n = p.f_n1().abs() + p.f_n2();
-        let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
-        let alpha_limit = 0.25 * (1.0 - o.margin) * p.c * p.a * p.mu * sum_n / p.inertia;
-        let [l1, l2, l3] = req.arm.links;
-        let home = Vector3::new(req.arm.base[0] + 0.75 * (l1 + l2), req.arm.base[1], 0.0);
-        // A slide of T₂ swings the object's velocity by about a_f T₂ (a_f = μΣf_N/m, §VI-B),
-        // so the symmetric guess enters it at a_f T₂/2, and its sticking phase travels
-        // (a_f T₂/2)² / (2 accel_limit) to get there. With high friction that leaves the
-        // arm's reach: at μ = 1.5 the guesses started 1.5 m from the base, every start kept
-        // the relaxed kinematics' 10⁹-fold violations, and the verdict named one of those.
-        // Both slides are shortened alike so that travel stays within half the reach (at the
-        // Table II friction it is within it: nothing changes), and the sticking phases'
-        // 0.3 s floor with them: once it binds (μ ≳ 0.3) it sets their length, and at μ = 5
-        // the unscaled floor let a phase travel a metre, so that five of six starts of a 20°
-        // rotation began at ~10⁷ times a limit.
-        let a_f = p.mu * sum_n / p.m;
-        let travel = 0.5 * (l1 + l2 + l3);
-        let slides = [0.15, 0.25];
-        let t2_fit = 2.0 * (2.0 * accel_limit * travel).sqrt() / a_f;
-        let shrink = (t2_fit / slides[1]).min(1.0);
-        let mut guesses = Vec::new();
-        for t2 in slides {
-            let t2 = (t2 * shrink).max(DesignVars::from_slice(&lower).t2);
-            guesses.extend(candidates(
-                search.profile,
-                &req.r_init,
-                &req.r_goal,
-                &GuessSettings {
-                    t2,
-                    accel_limit,
-                    alpha_limit,
-                    home,
-                    headings: o.headings.max(1),
-                    min_stick: 0.3 * shrink,
-                },
-            ));
-        }
-        // each heading also with the wrist joint centred in its range
-        let centred: Vec<DesignVars> = guesses
-            .iter()
-            .map(|&g| search.centre_wrist_joint(g))
-            .collect();
-        guesses.extend(centred);
-        // try the least-violating starts first
-        let mut scored: Vec<(f64, DesignVars)> = guesses
-            .drain(..)
-            .filter_map(|g| {
-                search
-                    .evaluate(&g.to_vec())
-                    .ok()
-                    .map(|(_, c)| (c.iter().fold(0.0f64, |m, &v| m.max(v)), g))
-            })
-            .collect();
-        scored.sort_by(|a, b| a.0.total_cmp(&b.0));
-        scored
+    let mut out = SearchOutcome {
+        found: None,
+        best: None,
+        rejected: None,
+        cold: None,
+        starts: 0,
+        evaluations: 0,
     };
-    let mut evaluations = 0;
-    // the full problem from a coarse end point, repeated in rounds (each warm-started from the
-    // last one's Hessian model) while the full sampling still finds it violated, up to the
-    // search's iteration budget: (report, iterations)
-    let refine = |c: CoarseSearch,
-                  mut x: Vec<f64>,
-                  mut hessian: DMatrix<f64>,
-                  evaluations: &mut usize|
-     -> Result<(sqp::SqpReport, usize)> {
-        let mut max_iterations = c.refine_iterations;
-        let mut its = 0;
-        loop {
-            let round = SqpOptions {
-                max_iterations,
-                ..o.sqp
-            };
-            let r = sqp::solve_warm(&problem, &x, &lower, &upper, &scale, &round, Some(&hessian))?;
-            *evaluations += r.evaluations;
-            its += r.iterations;
-            if r.max_violation <= o.sqp.feasibility_tol || its >= o.sqp.max_iterations {
-                return Ok((r, its));
-            }
-            max_iterations = c.refine_iterations.max(10);
-            (x, hessian) = (r.x, r.hessian);
-        }
-    };
-    // the least violating end point so far (refined where it was refined), for the verdict
-    let mut best: Option<sqp::SqpReport> = None;
-    let mut found = None;
-    // the closest of the feasible plans that failed their forward check (miss in units of
-    // the tolerances, error): the verdict if no start succeeds
-    let mut rejected = None;
-    let mut starts = 0;
-    // the warm start first, if any, then the cold ones (built only when reached)
-    let mut cold: Option<Vec<(f64, DesignVars)>> = None;
     let warm_starts = usize::from(warm.is_some());
     loop {
         let (g, hessian) = match warm {
-            Some(w) if starts == 0 => (w.vars, Some(&w.hessian)),
-            _ => match cold
-                .get_or_insert_with(cold_starts)
-                .get(starts - warm_starts)
+            Some(w) if out.starts == 0 => (w.vars, Some(&w.hessian)),
+            _ => match out
+                .cold
+                .get_or_insert_with(|| cold_starts(req, search, &lower))
+                .get(out.starts - warm_starts)
             {
-                Some(&(_, g)) if starts - warm_starts < o.max_starts => (g, None),
+                Some(&(_, g)) if out.starts - warm_starts < o.max_starts => (g, None),
                 _ => break,
             },
         };
-        starts += 1;
+        out.starts += 1;
         if std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some() {
-            let (_, c, labels) = search.evaluate_labelled(&g.to_vec(), true)?;
-            let mut idx: Vec<usize> = (0..c.len()).collect();
-            idx.sort_by(|&a, &b| c[b].total_cmp(&c[a]));
-            eprintln!("start {starts}: {:?}", g);
-            for &j in idx.iter().take(8) {
-                eprintln!("  {:+.3} {}", c[j], labels[j]);
-            }
+            trace_start(search, &g, out.starts)?;
         }
         // a start whose subproblems break down is abandoned, not the whole plan
         let Ok(rep) = sqp::solve_warm(search, &g.to_vec(), &lower, &upper, &scale, &o.sqp, hessian)
         else {
             continue;
         };
-        evaluations += rep.evaluations;
+        out.evaluations += rep.evaluations;
         // a feasible end point is a plan even if optimality was not proven in time; on the
         // coarse problem it is refined on the full one, and a refinement that stays
         // violated moves the search on to the next start
         let end = match o.coarse {
             Some(c) if rep.max_violation <= o.sqp.feasibility_tol => {
-                let Ok((r, its)) = refine(c, rep.x.clone(), rep.hessian.clone(), &mut evaluations)
-                else {
+                let Ok((r, its)) = refine(
+                    problem,
+                    &o,
+                    c,
+                    rep.x.clone(),
+                    rep.hessian.clone(),
+                    &mut out.evaluations,
+                ) else {
                     continue;
                 };
                 (
@@ -201,72 +195,217 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
             _ => (rep, 0),
         };
         if end.0.max_violation <= o.sqp.feasibility_tol {
-            // the plan must pass its own forward check; one that fails it is not returned,
-            // and the next start is tried
-            let traj = Trajectory::new(
-                &profile,
-                &req.r_init,
-                &req.r_goal,
-                DesignVars::from_slice(&end.0.x),
-            );
-            let forward = forward_check(&traj, req.params, &req.r_init, &req.r_goal)?;
-            if forward.error_mm <= o.forward_tolerance_mm
-                && forward.error_deg <= o.forward_tolerance_deg
-            {
-                found = Some((end, traj, forward));
-                break;
-            }
-            // the verdict names the closest miss (in units of the tolerances)
-            let miss = (forward.error_mm / o.forward_tolerance_mm)
-                .max(forward.error_deg / o.forward_tolerance_deg);
-            if rejected.as_ref().is_none_or(|&(m, _)| miss < m) {
-                rejected = Some((
-                    miss,
-                    Error::ForwardCheckFailed {
-                        error_mm: forward.error_mm,
-                        error_deg: forward.error_deg,
-                        limit_mm: o.forward_tolerance_mm,
-                        limit_deg: o.forward_tolerance_deg,
-                    },
-                ));
+            match check_plan(req, problem, end.0, end.1)? {
+                Ok(found) => {
+                    out.found = Some(found);
+                    break;
+                }
+                Err((miss, e)) => {
+                    // the verdict names the closest miss (in units of the tolerances)
+                    if out.rejected.as_ref().is_none_or(|&(m, _)| miss < m) {
+                        out.rejected = Some((miss, e));
+                    }
+                }
             }
             continue;
         }
-        if best
+        if out
+            .best
             .as_ref()
             .is_none_or(|b| end.0.max_violation < b.max_violation)
         {
-            best = Some(end.0);
+            out.best = Some(end.0);
         }
     }
-    let Some(((rep, refine_iterations), traj, forward)) = found else {
-        return Err(match (rejected, best) {
-            (Some((_, e)), _) => e,
-            (None, Some(b)) => problem.infeasible(&b.x)?,
-            // every search broke down (its subproblems failed: at μ = 1.5 the violations are
-            // large enough that clarabel reports the elastic QP infeasible): the verdict is
-            // the least violating start's, said to be one
-            (None, None) => match cold.as_ref().and_then(|c| c.first()) {
-                Some((_, g)) => match problem.infeasible(&g.to_vec())? {
-                    Error::Infeasible { binding, violation } => Error::Infeasible {
-                        binding: format!(
-                            "{binding}, at the least violating start (every search broke down)"
-                        ),
-                        violation,
-                    },
-                    e => e,
-                },
-                None => Error::SolverFailed {
-                    solver: "planner",
-                    status: "no initial guess could be evaluated".into(),
-                },
+    Ok(out)
+}
+
+/// The physics-based starts on `search`, least violating first.
+fn cold_starts(req: &PlanRequest, search: &Problem<'_>, lower: &[f64]) -> Vec<(f64, DesignVars)> {
+    let o = req.options;
+    let p = &req.params;
+    let sum_n = p.f_n1().abs() + p.f_n2();
+    let accel_limit = 0.25 * (1.0 - o.margin) * p.mu * sum_n / p.m;
+    let alpha_limit = 0.25 * (1.0 - o.margin) * p.c * p.a * p.mu * sum_n / p.inertia;
+    let [l1, l2, l3] = req.arm.links;
+    let home = Vector3::new(req.arm.base[0] + 0.75 * (l1 + l2), req.arm.base[1], 0.0);
+    // A slide of T₂ swings the object's velocity by about a_f T₂ (a_f = μΣf_N/m, §VI-B),
+    // so the symmetric guess enters it at a_f T₂/2, and its sticking phase travels
+    // (a_f T₂/2)² / (2 accel_limit) to get there. With high friction that leaves the
+    // arm's reach: at μ = 1.5 the guesses started 1.5 m from the base, every start kept
+    // the relaxed kinematics' 10⁹-fold violations, and the verdict named one of those.
+    // Both slides are shortened alike so that travel stays within half the reach (at the
+    // Table II friction it is within it: nothing changes), and the sticking phases'
+    // 0.3 s floor with them: once it binds (μ ≳ 0.3) it sets their length, and at μ = 5
+    // the unscaled floor let a phase travel a metre, so that five of six starts of a 20°
+    // rotation began at ~10⁷ times a limit.
+    let a_f = p.mu * sum_n / p.m;
+    let travel = 0.5 * (l1 + l2 + l3);
+    let slides = [0.15, 0.25];
+    let t2_fit = 2.0 * (2.0 * accel_limit * travel).sqrt() / a_f;
+    let shrink = (t2_fit / slides[1]).min(1.0);
+    let mut guesses = Vec::new();
+    for t2 in slides {
+        let t2 = (t2 * shrink).max(DesignVars::from_slice(lower).t2);
+        guesses.extend(candidates(
+            search.profile,
+            &req.r_init,
+            &req.r_goal,
+            &GuessSettings {
+                t2,
+                accel_limit,
+                alpha_limit,
+                home,
+                headings: o.headings.max(1),
+                min_stick: 0.3 * shrink,
             },
-        });
-    };
-    let optimize_ms = start.elapsed().as_secs_f64() * 1e3;
+        ));
+    }
+    // each heading also with the wrist joint centred in its range
+    let centred: Vec<DesignVars> = guesses
+        .iter()
+        .map(|&g| search.centre_wrist_joint(g))
+        .collect();
+    guesses.extend(centred);
+    // try the least-violating starts first
+    let mut scored: Vec<(f64, DesignVars)> = guesses
+        .drain(..)
+        .filter_map(|g| {
+            search
+                .evaluate(&g.to_vec())
+                .ok()
+                .map(|(_, c)| (c.iter().fold(0.0f64, |m, &v| m.max(v)), g))
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored
+}
+
+/// Prints a start and its eight most violated constraints (`SLIDEGRASP_SQP_TRACE`).
+fn trace_start(search: &Problem<'_>, g: &DesignVars, starts: usize) -> Result<()> {
+    let (_, c, labels) = search.evaluate_labelled(&g.to_vec(), true)?;
+    let mut idx: Vec<usize> = (0..c.len()).collect();
+    idx.sort_by(|&a, &b| c[b].total_cmp(&c[a]));
+    eprintln!("start {starts}: {:?}", g);
+    for &j in idx.iter().take(8) {
+        eprintln!("  {:+.3} {}", c[j], labels[j]);
+    }
+    Ok(())
+}
+
+/// The full problem from a coarse end point, repeated in rounds (each warm-started from the
+/// last one's Hessian model) while the full sampling still finds it violated, up to the
+/// search's iteration budget: (report, iterations).
+fn refine(
+    problem: &Problem<'_>,
+    o: &PlannerOptions,
+    c: CoarseSearch,
+    mut x: Vec<f64>,
+    mut hessian: DMatrix<f64>,
+    evaluations: &mut usize,
+) -> Result<(sqp::SqpReport, usize)> {
+    let (lower, upper, scale) = bounds_and_scale();
+    let mut max_iterations = c.refine_iterations;
+    let mut its = 0;
+    loop {
+        let round = SqpOptions {
+            max_iterations,
+            ..o.sqp
+        };
+        let r = sqp::solve_warm(problem, &x, &lower, &upper, &scale, &round, Some(&hessian))?;
+        *evaluations += r.evaluations;
+        its += r.iterations;
+        if r.max_violation <= o.sqp.feasibility_tol || its >= o.sqp.max_iterations {
+            return Ok((r, its));
+        }
+        max_iterations = c.refine_iterations.max(10);
+        (x, hessian) = (r.x, r.hessian);
+    }
+}
+
+/// A feasible end point's forward check: the plan if it passes, else its miss (in units of
+/// the tolerances) and the error that names it. A plan must pass its own forward check.
+fn check_plan<'p>(
+    req: &PlanRequest,
+    problem: &Problem<'p>,
+    report: sqp::SqpReport,
+    refine_iterations: usize,
+) -> Result<std::result::Result<Found<'p>, (f64, Error)>> {
+    let o = req.options;
+    let traj = Trajectory::new(
+        problem.profile,
+        &req.r_init,
+        &req.r_goal,
+        DesignVars::from_slice(&report.x),
+    );
+    let forward = forward_check(&traj, req.params, &req.r_init, &req.r_goal)?;
+    if forward.error_mm <= o.forward_tolerance_mm && forward.error_deg <= o.forward_tolerance_deg {
+        return Ok(Ok(Found {
+            report,
+            refine_iterations,
+            traj,
+            forward,
+        }));
+    }
+    let miss = (forward.error_mm / o.forward_tolerance_mm)
+        .max(forward.error_deg / o.forward_tolerance_deg);
+    Ok(Err((
+        miss,
+        Error::ForwardCheckFailed {
+            error_mm: forward.error_mm,
+            error_deg: forward.error_deg,
+            limit_mm: o.forward_tolerance_mm,
+            limit_deg: o.forward_tolerance_deg,
+        },
+    )))
+}
+
+/// The verdict when no start gave a plan: the closest forward-check miss, else the binding
+/// constraint at the least violating end point.
+fn no_plan_verdict(problem: &Problem<'_>, out: SearchOutcome<'_>) -> Result<Error> {
+    Ok(match (out.rejected, out.best) {
+        (Some((_, e)), _) => e,
+        (None, Some(b)) => problem.infeasible(&b.x)?,
+        // every search broke down (its subproblems failed: at μ = 1.5 the violations are
+        // large enough that clarabel reports the elastic QP infeasible): the verdict is
+        // the least violating start's, said to be one
+        (None, None) => match out.cold.as_ref().and_then(|c| c.first()) {
+            Some((_, g)) => match problem.infeasible(&g.to_vec())? {
+                Error::Infeasible { binding, violation } => Error::Infeasible {
+                    binding: format!(
+                        "{binding}, at the least violating start (every search broke down)"
+                    ),
+                    violation,
+                },
+                e => e,
+            },
+            None => Error::SolverFailed {
+                solver: "planner",
+                status: "no initial guess could be evaluated".into(),
+            },
+        },
+    })
+}
+
+/// A plan's dense samples and what they show.
+struct Dense {
+    samples: Vec<PlanSample>,
+    lead_in: f64,
+    max_utilization: f64,
+    /// The largest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max over the samples.
+    max_joint_ratio: [f64; 2],
+}
+
+/// Dense resampling at the output rate, after a rest of `lead_in` that puts T₁ on sample
+/// `k1` (one within 10⁻⁶ of an interval of the grid needs no rest).
+fn resample(
+    req: &PlanRequest,
+    traj: &Trajectory<'_>,
+    arm: &Planar3R,
+    problem: &Problem<'_>,
+) -> Result<Dense> {
+    let o = req.options;
     let vars = traj.vars;
-    // dense resampling at the output rate, after a rest of `lead_in` that puts T₁ on sample
-    // `k1` (one within 10⁻⁶ of an interval of the grid needs no rest)
     let k1 = o.align_slide_start.then(|| {
         let x = vars.t1 * o.rate;
         if (x - x.round()).abs() < 1e-6 {
@@ -326,26 +465,11 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
             break;
         }
     }
-    let sensitivity = sensitivity(&traj, p, &req.r_init, &req.r_goal, o.sensitivity_delta);
-    Ok(Plan {
-        request: req.clone(),
-        vars,
-        status: rep.status,
-        iterations: rep.iterations,
-        refine_iterations,
-        evaluations,
-        starts,
-        objective_value: rep.objective,
-        solve_ms: start.elapsed().as_secs_f64() * 1e3,
-        optimize_ms,
+    Ok(Dense {
+        samples,
+        lead_in,
         max_utilization: max_util,
         max_joint_ratio: ratio,
-        lead_in,
-        samples,
-        forward,
-        sensitivity,
-        profile,
-        hessian: rep.hessian,
     })
 }
 

@@ -158,6 +158,14 @@ impl PlanRequest {
 /// of a 9 s plan would take gigabytes.
 pub const RATE_RANGE: (f64, f64) = (100.0, 100_000.0);
 
+impl PlanRequest {
+    /// Checks the request's inputs as the planner does before it plans; errors name the
+    /// field and the limit.
+    pub fn validate(&self) -> Result<()> {
+        validate(self)
+    }
+}
+
 /// Checks a request's inputs; errors name the field and the limit.
 pub(super) fn validate(req: &PlanRequest) -> Result<()> {
     check::finite_all("init", req.r_init.as_slice())?;

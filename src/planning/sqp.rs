@@ -200,14 +200,162 @@ pub fn solve_warm(
     hessian: Option<&DMatrix<f64>>,
 ) -> Result<SqpReport> {
     let n = x0.len();
-    let sc = DVector::from_column_slice(scale);
-    let lb = DVector::from_column_slice(lower).component_div(&sc);
-    let ub = DVector::from_column_slice(upper).component_div(&sc);
-    let evaluations = AtomicUsize::new(0);
-    let to_x = |z: &DVector<f64>| -> Vec<f64> { z.component_mul(&sc).iter().copied().collect() };
-    let checked = |f: &EvalFn<'_>, z: &DVector<f64>| -> Result<(f64, DVector<f64>)> {
-        evaluations.fetch_add(1, Ordering::Relaxed);
-        let (f, c) = f(&to_x(z))?;
+    let sp = Scaled::new(nlp, lower, upper, scale, opts.fd_step);
+    let z0 = DVector::from_column_slice(x0).component_div(&sp.sc);
+    let z0 = z0.zip_zip_map(&sp.lb, &sp.ub, |z, l, u| z.clamp(l, u));
+    let (f0, c0) = sp.eval(&z0)?;
+    let m = c0.len();
+    let cur = Point {
+        z: z0,
+        f: f0,
+        c: c0,
+    };
+    let b = initial_hessian(hessian, n)?;
+    let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
+    let (g, jac) = sp.derivs(&cur)?;
+    let mut st = State::new(cur, g, jac, b, opts);
+    let mut iterations = 0;
+    let mut status = SqpStatus::MaxIterations;
+    while iterations < opts.max_iterations {
+        iterations += 1;
+        if st.abandoned(opts, iterations) {
+            status = SqpStatus::Infeasible;
+            break;
+        }
+        let active: Vec<usize> = (0..m)
+            .filter(|&j| st.cur.c[j] > -opts.active_window)
+            .collect();
+        let qp = match st.subproblem(&sp, &st.cur.c, &active, st.radius) {
+            Ok(qp) => qp,
+            Err(e) => {
+                // A badly conditioned subproblem: restart the Hessian model, shrink the region.
+                if st.radius < 1e-8 {
+                    return Err(e);
+                }
+                st.b = DMatrix::identity(n, n);
+                st.radius *= 0.5;
+                continue;
+            }
+        };
+        if trace {
+            eprintln!(
+                "sqp {iterations:3}: f = {:.6} viol = {:.3e} |p| = {:.3e} radius = {:.3e} rho = {:.1e} active = {}",
+                st.cur.f,
+                violation(&st.cur.c),
+                qp.step.amax(),
+                st.radius,
+                st.rho,
+                active.len()
+            );
+        }
+        let lam_new = st.update_penalties(&qp, &active);
+        let p = qp.step;
+        let model = st.model(&p);
+        let feasible = violation(&st.cur.c) <= opts.feasibility_tol;
+        if model.step_norm < opts.step_tol
+            || (feasible
+                && model.violation <= opts.feasibility_tol
+                && model.decrease <= 1e-9 * (1.0 + st.cur.f.abs()))
+        {
+            status = if feasible {
+                SqpStatus::Converged
+            } else {
+                SqpStatus::Infeasible
+            };
+            break;
+        }
+        if model.pred <= 0.0 {
+            // rows left out of the QP predict a loss: shrink the region and retry
+            st.radius = 0.5 * model.step_norm;
+            if st.radius < 1e-10 {
+                status = SqpStatus::Infeasible;
+                break;
+            }
+            continue;
+        }
+        if let Some((next, p)) = st.trial_step(&sp, &p, &active, &model, trace) {
+            if let Some(end) = st.accept(&sp, next, &p, &lam_new, opts)? {
+                status = end;
+                break;
+            }
+        } else if st.radius < 1e-10 {
+            status = if violation(&st.cur.c) <= opts.feasibility_tol {
+                SqpStatus::Converged
+            } else {
+                SqpStatus::Infeasible
+            };
+            break;
+        }
+    }
+    let (cur, hessian) = st.answer(opts);
+    // The status describes the answer: a run that broke down (its region collapsed, or its
+    // violation stalled) answering with a feasible point made no further progress from it,
+    // so it stalled. Labelled by how the loop ended, a feasible plan would come out
+    // `infeasible` (tests/planner.rs asserts that no returned plan does).
+    if status == SqpStatus::Infeasible && violation(&cur.c) <= opts.feasibility_tol {
+        status = SqpStatus::Stalled;
+    }
+    let binding = (0..m)
+        .max_by(|&a, &b| cur.c[a].total_cmp(&cur.c[b]))
+        .unwrap_or(0);
+    Ok(SqpReport {
+        x: sp.to_x(&cur.z),
+        objective: cur.f,
+        max_violation: violation(&cur.c),
+        binding,
+        iterations,
+        evaluations: sp.evaluations.into_inner(),
+        status,
+        hessian,
+    })
+}
+
+/// The Hessian model's start: `I`, or `hessian` if it is n × n and finite.
+fn initial_hessian(hessian: Option<&DMatrix<f64>>, n: usize) -> Result<DMatrix<f64>> {
+    match hessian {
+        None => Ok(DMatrix::<f64>::identity(n, n)),
+        Some(h) if h.shape() == (n, n) && h.iter().all(|v| v.is_finite()) => Ok(h.clone()),
+        Some(h) => Err(Error::InvalidInput {
+            field: "hessian".into(),
+            value: format!("{} × {} matrix", h.nrows(), h.ncols()),
+            limit: format!("{n} × {n} (one row and column per variable), finite"),
+        }),
+    }
+}
+
+/// The problem in scaled variables `z = x / scale` with its bounds, counting evaluations.
+struct Scaled<'a> {
+    nlp: &'a dyn Nlp,
+    sc: DVector<f64>,
+    lb: DVector<f64>,
+    ub: DVector<f64>,
+    fd_step: f64,
+    evaluations: AtomicUsize,
+}
+
+impl<'a> Scaled<'a> {
+    fn new(nlp: &'a dyn Nlp, lower: &[f64], upper: &[f64], scale: &[f64], fd_step: f64) -> Self {
+        let sc = DVector::from_column_slice(scale);
+        let lb = DVector::from_column_slice(lower).component_div(&sc);
+        let ub = DVector::from_column_slice(upper).component_div(&sc);
+        Self {
+            nlp,
+            sc,
+            lb,
+            ub,
+            fd_step,
+            evaluations: AtomicUsize::new(0),
+        }
+    }
+
+    fn to_x(&self, z: &DVector<f64>) -> Vec<f64> {
+        z.component_mul(&self.sc).iter().copied().collect()
+    }
+
+    /// `f` at `z`, counted, refusing non-finite values.
+    fn checked(&self, f: &EvalFn<'_>, z: &DVector<f64>) -> Result<(f64, DVector<f64>)> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let (f, c) = f(&self.to_x(z))?;
         if !f.is_finite() || c.iter().any(|v| !v.is_finite()) {
             return Err(Error::SolverFailed {
                 solver: "SQP",
@@ -215,56 +363,25 @@ pub fn solve_warm(
             });
         }
         Ok((f, DVector::from_vec(c)))
-    };
-    let exact = |x: &[f64]| nlp.evaluate(x);
-    let eval = |z: &DVector<f64>| checked(&exact, z);
-    let z0 = DVector::from_column_slice(x0).component_div(&sc);
-    let z0 = z0.zip_zip_map(&lb, &ub, |z, l, u| z.clamp(l, u));
-    let (f0, c0) = eval(&z0)?;
-    let m = c0.len();
-    let mut cur = Point {
-        z: z0,
-        f: f0,
-        c: c0,
-    };
-    let mut b = match hessian {
-        None => DMatrix::<f64>::identity(n, n),
-        Some(h) if h.shape() == (n, n) && h.iter().all(|v| v.is_finite()) => h.clone(),
-        Some(h) => {
-            return Err(Error::InvalidInput {
-                field: "hessian".into(),
-                value: format!("{} × {} matrix", h.nrows(), h.ncols()),
-                limit: format!("{n} × {n} (one row and column per variable), finite"),
-            });
-        }
-    };
-    let mut rho = 100.0f64;
-    let mut merit_rho = 0.0f64;
-    let mut radius = opts.initial_radius;
-    let mut iterations = 0;
-    let mut status = SqpStatus::MaxIterations;
-    let mut history: Vec<f64> = Vec::new();
-    // (f, Σ max(0, cⱼ)) of the last `nonmonotone` accepted iterates before the current one
-    let mut recent: VecDeque<(f64, f64)> = VecDeque::with_capacity(opts.nonmonotone + 1);
-    // the feasible point of least objective seen: the iterates ride the constraints at about
-    // the tolerance, so the last one may end just outside it
-    let mut best_feasible: Option<Point> = None;
-    // and the iterate of least violation, the answer if none is feasible: the merit weighs
-    // the violation against the objective, so the iterates of a problem without a feasible
-    // point may leave it (returning the last iterate, a 20° rotation at μ = 1.5 ends at
-    // 222 times a limit; returning this one, at 6.2)
-    let mut least_violating = cur.clone();
-    let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
-    // gradient and Jacobian at the current point: forward differences of the problem's
-    // surrogate there (each difference quotient counts as an evaluation)
-    let derivs = |p: &Point| -> Result<(DVector<f64>, DMatrix<f64>)> {
-        let near = nlp.surrogate(&to_x(&p.z))?;
-        let at = |z: &DVector<f64>| checked(&*near, z);
+    }
+
+    /// The exact evaluation at `z`.
+    fn eval(&self, z: &DVector<f64>) -> Result<(f64, DVector<f64>)> {
+        let exact = |x: &[f64]| self.nlp.evaluate(x);
+        self.checked(&exact, z)
+    }
+
+    /// Gradient and Jacobian at `p`: forward differences of the problem's surrogate there
+    /// (each difference quotient counts as an evaluation).
+    fn derivs(&self, p: &Point) -> Result<(DVector<f64>, DMatrix<f64>)> {
+        let n = p.z.len();
+        let near = self.nlp.surrogate(&self.to_x(&p.z))?;
+        let at = |z: &DVector<f64>| self.checked(&*near, z);
         let columns = (0..n)
             .into_par_iter()
             .map(|i| -> Result<(f64, DVector<f64>)> {
-                let mut h = opts.fd_step;
-                if p.z[i] + h > ub[i] {
+                let mut h = self.fd_step;
+                if p.z[i] + h > self.ub[i] {
                     h = -h;
                 }
                 let mut zp = p.z.clone();
@@ -281,59 +398,121 @@ pub fn solve_warm(
             })
             .collect::<Result<Vec<_>>>()?;
         let mut g = DVector::zeros(n);
-        let mut jac = DMatrix::zeros(m, n);
+        let mut jac = DMatrix::zeros(p.c.len(), n);
         for (i, (gi, col)) in columns.into_iter().enumerate() {
             g[i] = gi;
             jac.set_column(i, &col);
         }
         Ok((g, jac))
-    };
-    let (mut g, mut jac) = derivs(&cur)?;
-    // the violation at the last `abandon_stall` + 1 iterations, oldest first
-    let mut window: VecDeque<f64> = VecDeque::with_capacity(opts.abandon_stall + 2);
-    while iterations < opts.max_iterations {
-        iterations += 1;
-        let viol = violation(&cur.c);
-        window.push_back(viol);
-        if window.len() > opts.abandon_stall + 1 {
-            window.pop_front();
+    }
+}
+
+/// The quadratic model's view of a step `p`.
+struct Model {
+    /// The predicted decrease of the ℓ₁ merit.
+    pred: f64,
+    /// `Σ max(0, cⱼ + Jⱼp)`: the linearised violation after the step.
+    violation: f64,
+    /// `−(gᵀp + ½pᵀBp)`: the predicted decrease of the objective.
+    decrease: f64,
+    step_norm: f64,
+}
+
+/// The iteration's state: the current point and its derivatives, the Hessian model, the
+/// penalties, the trust region and what the stopping and acceptance tests remember.
+struct State {
+    cur: Point,
+    g: DVector<f64>,
+    jac: DMatrix<f64>,
+    b: DMatrix<f64>,
+    /// The QP's weight on its elastic slack.
+    rho: f64,
+    /// The merit's weight ν on the violation.
+    merit_rho: f64,
+    radius: f64,
+    /// The objective at the near-feasible iterates since the last far-infeasible one.
+    history: Vec<f64>,
+    /// (f, Σ max(0, cⱼ)) of the last `nonmonotone` accepted iterates before the current one.
+    recent: VecDeque<(f64, f64)>,
+    /// The feasible point of least objective seen: the iterates ride the constraints at
+    /// about the tolerance, so the last one may end just outside it.
+    best_feasible: Option<Point>,
+    /// The iterate of least violation, the answer if none is feasible: the merit weighs
+    /// the violation against the objective, so the iterates of a problem without a feasible
+    /// point may leave it (returning the last iterate, a 20° rotation at μ = 1.5 ends at
+    /// 222 times a limit; returning this one, at 6.2)
+    least_violating: Point,
+    /// The violation at the last `abandon_stall` + 1 iterations, oldest first.
+    window: VecDeque<f64>,
+}
+
+impl State {
+    fn new(
+        cur: Point,
+        g: DVector<f64>,
+        jac: DMatrix<f64>,
+        b: DMatrix<f64>,
+        opts: &SqpOptions,
+    ) -> Self {
+        Self {
+            least_violating: cur.clone(),
+            cur,
+            g,
+            jac,
+            b,
+            rho: 100.0,
+            merit_rho: 0.0,
+            radius: opts.initial_radius,
+            history: Vec::new(),
+            recent: VecDeque::with_capacity(opts.nonmonotone + 1),
+            best_feasible: None,
+            window: VecDeque::with_capacity(opts.abandon_stall + 2),
         }
-        // the violation within 1 % of one value over the last `abandon_stall` iterations
+    }
+
+    /// Whether to give up as infeasible: still violating by more than `abandon_violation`
+    /// after `abandon_after` iterations, or with the violation within 1 % of one value over
+    /// the last `abandon_stall` iterations.
+    fn abandoned(&mut self, opts: &SqpOptions, iterations: usize) -> bool {
+        let viol = violation(&self.cur.c);
+        self.window.push_back(viol);
+        if self.window.len() > opts.abandon_stall + 1 {
+            self.window.pop_front();
+        }
         let stalled = opts.abandon_stall > 0
-            && window.len() == opts.abandon_stall + 1
-            && window.iter().fold(0.0f64, |a, &v| a.max(v))
-                <= 1.01 * window.iter().fold(f64::INFINITY, |a, &v| a.min(v));
-        if viol > opts.abandon_violation && (iterations > opts.abandon_after || stalled) {
-            status = SqpStatus::Infeasible;
-            break;
-        }
-        let active: Vec<usize> = (0..m).filter(|&j| cur.c[j] > -opts.active_window).collect();
-        let qp = match solve_qp(&b, &g, &jac, &cur.c, &active, rho, radius, &cur.z, &lb, &ub) {
-            Ok(qp) => qp,
-            Err(e) => {
-                // A badly conditioned subproblem: restart the Hessian model, shrink the region.
-                if radius < 1e-8 {
-                    return Err(e);
-                }
-                b = DMatrix::identity(n, n);
-                radius *= 0.5;
-                continue;
-            }
-        };
-        let p = qp.step;
-        if trace {
-            eprintln!(
-                "sqp {iterations:3}: f = {:.6} viol = {:.3e} |p| = {:.3e} radius = {:.3e} rho = {:.1e} active = {}",
-                cur.f,
-                violation(&cur.c),
-                p.amax(),
-                radius,
-                rho,
-                active.len()
-            );
-        }
-        // multipliers and penalty
-        let mut lam_new = DVector::zeros(m);
+            && self.window.len() == opts.abandon_stall + 1
+            && self.window.iter().fold(0.0f64, |a, &v| a.max(v))
+                <= 1.01 * self.window.iter().fold(f64::INFINITY, |a, &v| a.min(v));
+        viol > opts.abandon_violation && (iterations > opts.abandon_after || stalled)
+    }
+
+    /// The elastic QP at the current point with the linearisation's values `c` (the
+    /// constraints', or shifted for a second-order correction) in a region of `radius`.
+    fn subproblem(
+        &self,
+        sp: &Scaled<'_>,
+        c: &DVector<f64>,
+        active: &[usize],
+        radius: f64,
+    ) -> Result<QpSolution> {
+        solve_qp(
+            &self.b,
+            &self.g,
+            &self.jac,
+            c,
+            active,
+            self.rho,
+            radius,
+            &self.cur.z,
+            &sp.lb,
+            &sp.ub,
+        )
+    }
+
+    /// The QP's multipliers on all rows (zero off the active ones), after raising the
+    /// penalties to them.
+    fn update_penalties(&mut self, qp: &QpSolution, active: &[usize]) -> DVector<f64> {
+        let mut lam_new = DVector::zeros(self.cur.c.len());
         for (k, &j) in active.iter().enumerate() {
             lam_new[j] = qp.multipliers[k];
         }
@@ -341,200 +520,210 @@ pub fn solve_warm(
         // rises only when its elastic slack stays in use (the linearisation is infeasible in
         // the box), and ν with it then.
         let lam_max = lam_new.amax();
-        if merit_rho < 1.1 * lam_max {
-            merit_rho = 2.0 * lam_max;
+        if self.merit_rho < 1.1 * lam_max {
+            self.merit_rho = 2.0 * lam_max;
         }
         if qp.slack > 1e-9 {
-            if rho < 1e6 {
-                rho *= 3.0;
+            if self.rho < 1e6 {
+                self.rho *= 3.0;
             }
-            merit_rho = merit_rho.max(rho);
+            self.merit_rho = self.merit_rho.max(self.rho);
         }
-        let model_viol: f64 = (0..m)
-            .map(|j| (cur.c[j] + jac.row(j).dot(&p.transpose())).max(0.0))
+        lam_new
+    }
+
+    /// What the quadratic model predicts for the step `p` at the current merit weight.
+    fn model(&self, p: &DVector<f64>) -> Model {
+        let c = &self.cur.c;
+        let model_viol: f64 = (0..c.len())
+            .map(|j| (c[j] + self.jac.row(j).dot(&p.transpose())).max(0.0))
             .sum();
-        let pred = merit_rho * l1_violation(&cur.c)
-            - (g.dot(&p) + 0.5 * p.dot(&(&b * &p)) + merit_rho * model_viol);
-        let step_norm = p.amax();
-        let feasible = violation(&cur.c) <= opts.feasibility_tol;
-        let model_decrease = -(g.dot(&p) + 0.5 * p.dot(&(&b * &p)));
-        if step_norm < opts.step_tol
-            || (feasible
-                && model_viol <= opts.feasibility_tol
-                && model_decrease <= 1e-9 * (1.0 + cur.f.abs()))
-        {
-            status = if feasible {
-                SqpStatus::Converged
-            } else {
-                SqpStatus::Infeasible
-            };
-            break;
+        let pred = self.merit_rho * l1_violation(c)
+            - (self.g.dot(p) + 0.5 * p.dot(&(&self.b * p)) + self.merit_rho * model_viol);
+        Model {
+            pred,
+            violation: model_viol,
+            decrease: -(self.g.dot(p) + 0.5 * p.dot(&(&self.b * p))),
+            step_norm: p.amax(),
         }
-        if pred <= 0.0 {
-            // rows left out of the QP predict a loss: shrink the region and retry
-            radius = 0.5 * step_norm;
-            if radius < 1e-10 {
-                status = SqpStatus::Infeasible;
-                break;
-            }
-            continue;
-        }
-        // the reference merit: the largest of the current and the recent iterates', at the
-        // current ν
-        let merit_cur = recent
+    }
+
+    /// The reference merit: the largest of the current and the recent iterates', at the
+    /// current ν.
+    fn reference_merit(&self) -> f64 {
+        self.recent
             .iter()
-            .map(|&(f, v)| f + merit_rho * v)
-            .fold(cur.f + merit_rho * l1_violation(&cur.c), f64::max);
-        let z_new = &cur.z + &p;
-        let accepted = match eval(&z_new) {
+            .map(|&(f, v)| f + self.merit_rho * v)
+            .fold(
+                self.cur.f + self.merit_rho * l1_violation(&self.cur.c),
+                f64::max,
+            )
+    }
+
+    /// The step `p` judged by the merit against its prediction, with a second-order
+    /// correction if it is rejected; updates the trust region. The accepted point and the
+    /// step that reached it, if any.
+    fn trial_step(
+        &mut self,
+        sp: &Scaled<'_>,
+        p: &DVector<f64>,
+        active: &[usize],
+        model: &Model,
+        trace: bool,
+    ) -> Option<(Point, DVector<f64>)> {
+        let (pred, step_norm) = (model.pred, model.step_norm);
+        let merit_cur = self.reference_merit();
+        let z_new = &self.cur.z + p;
+        match sp.eval(&z_new) {
             Ok((f_new, c_new)) => {
-                let ared = merit_cur - (f_new + merit_rho * l1_violation(&c_new));
+                let ared = merit_cur - (f_new + self.merit_rho * l1_violation(&c_new));
                 let ratio = ared / pred.max(1e-300);
                 if trace {
                     eprintln!("    ratio = {ratio:.3} pred = {pred:.3e} ared = {ared:.3e}");
                 }
                 if ratio > 0.05 {
-                    radius = next_radius(radius, ratio, step_norm);
-                    Some((
+                    self.radius = next_radius(self.radius, ratio, step_norm);
+                    return Some((
                         Point {
                             z: z_new,
                             f: f_new,
                             c: c_new,
                         },
                         p.clone(),
-                    ))
-                } else {
-                    // Second-order correction (against the Maratos effect): re-solve the QP
-                    // with the linearisation shifted by the curvature seen along p, first in
-                    // p's own region, then, if that step is rejected too, in the halved one
-                    // the next iteration gets either way. With only the halved one tried, a
-                    // correction could keep half the step at most; against that, on the
-                    // survey (docs/planner.md) the 48 plans take 0.91× the instructions and
-                    // come out 0.98× as long (geometric means; single plans 0.68-1.17×); p's own
-                    // region alone did as well on average but single plans came out
-                    // 0.60-1.35× as long, the 15 mm translation benchmark 1.35×.
-                    let c_soc = &c_new - &jac * &p;
-                    let corrected = |radius: f64| -> Option<(Point, DVector<f64>)> {
-                        let qp2 =
-                            solve_qp(&b, &g, &jac, &c_soc, &active, rho, radius, &cur.z, &lb, &ub)
-                                .ok()?;
-                        let z2 = &cur.z + &qp2.step;
-                        let (f2, c2) = eval(&z2).ok()?;
-                        let ared2 = merit_cur - (f2 + merit_rho * l1_violation(&c2));
-                        (ared2 / pred.max(1e-300) > 0.05).then_some((
-                            Point {
-                                z: z2,
-                                f: f2,
-                                c: c2,
-                            },
-                            qp2.step,
-                        ))
-                    };
-                    let own = corrected(radius);
-                    radius = next_radius(radius, ratio, step_norm);
-                    own.or_else(|| corrected(radius))
+                    ));
                 }
+                // Second-order correction (against the Maratos effect): re-solve the QP
+                // with the linearisation shifted by the curvature seen along p, first in
+                // p's own region, then, if that step is rejected too, in the halved one
+                // the next iteration gets either way. With only the halved one tried, a
+                // correction could keep half the step at most; against that, on the
+                // survey (docs/planner.md) the 48 plans take 0.91× the instructions and
+                // come out 0.98× as long (geometric means; single plans 0.68-1.17×); p's own
+                // region alone did as well on average but single plans came out
+                // 0.60-1.35× as long, the 15 mm translation benchmark 1.35×.
+                let c_soc = &c_new - &self.jac * p;
+                let corrected = |radius: f64| -> Option<(Point, DVector<f64>)> {
+                    let qp2 = self.subproblem(sp, &c_soc, active, radius).ok()?;
+                    let z2 = &self.cur.z + &qp2.step;
+                    let (f2, c2) = sp.eval(&z2).ok()?;
+                    let ared2 = merit_cur - (f2 + self.merit_rho * l1_violation(&c2));
+                    (ared2 / pred.max(1e-300) > 0.05).then_some((
+                        Point {
+                            z: z2,
+                            f: f2,
+                            c: c2,
+                        },
+                        qp2.step,
+                    ))
+                };
+                let own = corrected(self.radius);
+                let halved = next_radius(self.radius, ratio, step_norm);
+                let accepted = own.or_else(|| corrected(halved));
+                self.radius = halved;
+                accepted
             }
             Err(_) => {
-                radius = 0.25 * step_norm;
+                self.radius = 0.25 * step_norm;
                 None
             }
+        }
+    }
+
+    /// Moves to the accepted point `next` (reached by the step `p`): its derivatives, the
+    /// damped-BFGS update on the Lagrangian gradient with multipliers `lam`, and the
+    /// records of the stopping tests. The status if the run ends here.
+    fn accept(
+        &mut self,
+        sp: &Scaled<'_>,
+        next: Point,
+        p: &DVector<f64>,
+        lam: &DVector<f64>,
+        opts: &SqpOptions,
+    ) -> Result<Option<SqpStatus>> {
+        let (g_new, jac_new) = sp.derivs(&next)?;
+        let grad_l_old = &self.g + self.jac.transpose() * lam;
+        let grad_l_new = &g_new + jac_new.transpose() * lam;
+        damped_bfgs(&mut self.b, p, grad_l_new - grad_l_old);
+        if opts.nonmonotone > 0 {
+            if self.recent.len() == opts.nonmonotone {
+                self.recent.pop_front();
+            }
+            self.recent
+                .push_back((self.cur.f, l1_violation(&self.cur.c)));
+        }
+        self.cur = next;
+        self.g = g_new;
+        self.jac = jac_new;
+        Ok(self.record(opts))
+    }
+
+    /// Records the current point as the least violating or best feasible one, and tests
+    /// whether the objective stopped moving: the status if so.
+    fn record(&mut self, opts: &SqpOptions) -> Option<SqpStatus> {
+        let cur = &self.cur;
+        let viol = violation(&cur.c);
+        let feasible = viol <= opts.feasibility_tol;
+        if viol < violation(&self.least_violating.c) {
+            self.least_violating = cur.clone();
+        }
+        if feasible && self.best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
+            self.best_feasible = Some(cur.clone());
+        }
+        // near feasible (the iterates ride the active constraints at about the
+        // tolerance, some just outside it) and the objective has stopped moving
+        if viol <= 10.0 * opts.feasibility_tol {
+            let history = &mut self.history;
+            history.push(cur.f);
+            let k = history.len();
+            if feasible && k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs()) {
+                return Some(SqpStatus::Converged);
+            }
+            if self.best_feasible.is_some()
+                && k > 10
+                && history[k - 11] - cur.f <= opts.stall_tol * cur.f.abs()
+            {
+                return Some(SqpStatus::Stalled);
+            }
+        } else {
+            self.history.clear();
+        }
+        None
+    }
+
+    /// The answer: the feasible iterate of least objective if the last one is violated or
+    /// worse; without a feasible one, the least violating iterate if the last one violates
+    /// by more than `abandon_violation`. With the Hessian model at the last iterate.
+    fn answer(self, opts: &SqpOptions) -> (Point, DMatrix<f64>) {
+        let cur = self.cur;
+        let point = match self.best_feasible {
+            Some(b) if violation(&cur.c) > opts.feasibility_tol || b.f < cur.f => b,
+            None if violation(&cur.c) > opts.abandon_violation
+                && violation(&self.least_violating.c) < violation(&cur.c) =>
+            {
+                self.least_violating
+            }
+            _ => cur,
         };
-        if let Some((next, p)) = accepted {
-            let (g_new, jac_new) = derivs(&next)?;
-            // damped BFGS on the Lagrangian gradient
-            let grad_l_old = &g + jac.transpose() * &lam_new;
-            let grad_l_new = &g_new + jac_new.transpose() * &lam_new;
-            let s = &p;
-            let mut y = grad_l_new - grad_l_old;
-            let bs = &b * s;
-            let sbs = s.dot(&bs);
-            let sy = s.dot(&y);
-            if sbs > 1e-300 {
-                if sy < 0.2 * sbs {
-                    let theta = 0.8 * sbs / (sbs - sy);
-                    y = &y * theta + &bs * (1.0 - theta);
-                }
-                let sy = s.dot(&y);
-                if sy > 1e-300 {
-                    b += &y * y.transpose() / sy - &bs * bs.transpose() / sbs;
-                }
-            }
-            if opts.nonmonotone > 0 {
-                if recent.len() == opts.nonmonotone {
-                    recent.pop_front();
-                }
-                recent.push_back((cur.f, l1_violation(&cur.c)));
-            }
-            cur = next;
-            g = g_new;
-            jac = jac_new;
-            let viol = violation(&cur.c);
-            let feasible = viol <= opts.feasibility_tol;
-            if viol < violation(&least_violating.c) {
-                least_violating = cur.clone();
-            }
-            if feasible && best_feasible.as_ref().is_none_or(|b| cur.f < b.f) {
-                best_feasible = Some(cur.clone());
-            }
-            // near feasible (the iterates ride the active constraints at about the
-            // tolerance, some just outside it) and the objective has stopped moving
-            if viol <= 10.0 * opts.feasibility_tol {
-                history.push(cur.f);
-                let k = history.len();
-                if feasible && k > 5 && (history[k - 6] - cur.f).abs() <= 1e-7 * (1.0 + cur.f.abs())
-                {
-                    status = SqpStatus::Converged;
-                    break;
-                }
-                if best_feasible.is_some()
-                    && k > 10
-                    && history[k - 11] - cur.f <= opts.stall_tol * cur.f.abs()
-                {
-                    status = SqpStatus::Stalled;
-                    break;
-                }
-            } else {
-                history.clear();
-            }
-        } else if radius < 1e-10 {
-            status = if violation(&cur.c) <= opts.feasibility_tol {
-                SqpStatus::Converged
-            } else {
-                SqpStatus::Infeasible
-            };
-            break;
+        (point, self.b)
+    }
+}
+
+/// Damped BFGS (Powell): `B ← B + yyᵀ/sᵀy − BssᵀB/sᵀBs` with `y` pulled towards `Bs` until
+/// `sᵀy ≥ 0.2 sᵀBs`, so that `B` stays positive definite.
+fn damped_bfgs(b: &mut DMatrix<f64>, s: &DVector<f64>, mut y: DVector<f64>) {
+    let bs = &*b * s;
+    let sbs = s.dot(&bs);
+    let sy = s.dot(&y);
+    if sbs > 1e-300 {
+        if sy < 0.2 * sbs {
+            let theta = 0.8 * sbs / (sbs - sy);
+            y = &y * theta + &bs * (1.0 - theta);
+        }
+        let sy = s.dot(&y);
+        if sy > 1e-300 {
+            *b += &y * y.transpose() / sy - &bs * bs.transpose() / sbs;
         }
     }
-    match best_feasible {
-        Some(b) if violation(&cur.c) > opts.feasibility_tol || b.f < cur.f => cur = b,
-        None if violation(&cur.c) > opts.abandon_violation
-            && violation(&least_violating.c) < violation(&cur.c) =>
-        {
-            cur = least_violating
-        }
-        _ => {}
-    }
-    // The status describes the answer: a run that broke down (its region collapsed, or its
-    // violation stalled) answering with a feasible point made no further progress from it,
-    // so it stalled. Labelled by how the loop ended, a feasible plan would come out
-    // `infeasible` (tests/planner.rs asserts that no returned plan does).
-    if status == SqpStatus::Infeasible && violation(&cur.c) <= opts.feasibility_tol {
-        status = SqpStatus::Stalled;
-    }
-    let binding = (0..m)
-        .max_by(|&a, &b| cur.c[a].total_cmp(&cur.c[b]))
-        .unwrap_or(0);
-    Ok(SqpReport {
-        x: cur.z.component_mul(&sc).iter().copied().collect(),
-        objective: cur.f,
-        max_violation: violation(&cur.c),
-        binding,
-        iterations,
-        evaluations: evaluations.into_inner(),
-        status,
-        hessian: b,
-    })
 }
 
 struct QpSolution {

@@ -92,21 +92,7 @@ pub fn estimate_mu(
     let observed = misfit(&signed(r_obs, r0));
     if observed[0] < 0.2 && observed[1] < 0.2 {
         // no slip: the friction the planned motion needs to keep the plate stuck at r0
-        let model = PinchGrasp::new(PinchParams {
-            mu: mu_prev,
-            ..*params
-        })?;
-        let knots = planned.knots();
-        let mut worst = 0.0f64;
-        for piece in 0..knots.len() - 1 {
-            let n = (((knots[piece + 1] - knots[piece]) / 1e-3).ceil() as usize).max(1);
-            for k in 0..=n {
-                let t = knots[piece] + (knots[piece + 1] - knots[piece]) * k as f64 / n as f64;
-                let req = sticking_wrench(&model, &planned.state(piece, t), r0)?;
-                worst = worst.max(req.gls.utilization(&req.wrench)?.s);
-            }
-        }
-        let bound = mu_prev * worst;
+        let bound = mu_prev * worst_utilization(params, planned, r0, mu_prev)?;
         let mu = 1.25 * bound;
         let residual = residual_at(mu).map_or([f64::NAN; 2], |e| misfit(&e));
         return Ok(MuEstimate {
@@ -126,11 +112,60 @@ pub fn estimate_mu(
     let best = (0..grid.len())
         .min_by(|&a, &b| norm(&scan[a]).total_cmp(&norm(&scan[b])))
         .unwrap_or(0);
+    let (fit, e_fit) = gauss_newton(&residual_at, &grid, &scan, best);
+    let residual = e_fit.map_or([f64::NAN; 2], |e| misfit(&e));
+    let deviation = signed(r_obs, r_planned).norm();
+    let miss = norm(&residual_at(mu_prev)).min(deviation);
+    let trusted = residual[0].hypot(residual[1]) <= 0.25 * miss; // false for NaN
+    Ok(MuEstimate {
+        mu: if trusted { fit } else { mu_prev },
+        fit,
+        trusted,
+        lower_bound: None,
+        residual,
+        evaluations: evaluations.load(Ordering::Relaxed),
+    })
+}
+
+/// The largest friction utilization of the sticking plate at `r0` along the planned hand
+/// motion (sampled at 1 ms), at `mu_prev`: μ_prev times it is the least μ that holds it.
+fn worst_utilization(
+    params: &PinchParams,
+    planned: &dyn HandTrajectory,
+    r0: &Vector3<f64>,
+    mu_prev: f64,
+) -> Result<f64> {
+    let model = PinchGrasp::new(PinchParams {
+        mu: mu_prev,
+        ..*params
+    })?;
+    let knots = planned.knots();
+    let mut worst = 0.0f64;
+    for piece in 0..knots.len() - 1 {
+        let n = (((knots[piece + 1] - knots[piece]) / 1e-3).ceil() as usize).max(1);
+        for k in 0..=n {
+            let t = knots[piece] + (knots[piece + 1] - knots[piece]) * k as f64 / n as f64;
+            let req = sticking_wrench(&model, &planned.state(piece, t), r0)?;
+            worst = worst.max(req.gls.utilization(&req.wrench)?.s);
+        }
+    }
+    Ok(worst)
+}
+
+/// Gauss–Newton with a secant Jacobian on `residual_at` within the scan's bracket around its
+/// best point `best`, from there and its better neighbour: the μ of least misfit and its
+/// residual.
+fn gauss_newton(
+    residual_at: &impl Fn(f64) -> Option<Vector3<f64>>,
+    grid: &[f64],
+    scan: &[Option<Vector3<f64>>],
+    best: usize,
+) -> (f64, Option<Vector3<f64>>) {
+    let norm = |e: &Option<Vector3<f64>>| e.map_or(f64::INFINITY, |e| e.norm());
     let (lo, hi) = (
         grid[best.saturating_sub(1)],
         grid[(best + 1).min(grid.len() - 1)],
     );
-    // Gauss–Newton with a secant Jacobian, from the best scan point and its better neighbour
     let mut fit = grid[best];
     let mut e_fit = scan[best];
     if let Some(e0) = e_fit {
@@ -183,16 +218,5 @@ pub fn estimate_mu(
             }
         }
     }
-    let residual = e_fit.map_or([f64::NAN; 2], |e| misfit(&e));
-    let deviation = signed(r_obs, r_planned).norm();
-    let miss = norm(&residual_at(mu_prev)).min(deviation);
-    let trusted = residual[0].hypot(residual[1]) <= 0.25 * miss; // false for NaN
-    Ok(MuEstimate {
-        mu: if trusted { fit } else { mu_prev },
-        fit,
-        trusted,
-        lower_bound: None,
-        residual,
-        evaluations: evaluations.load(Ordering::Relaxed),
-    })
+    (fit, e_fit)
 }
