@@ -41,7 +41,7 @@ pub enum Command {
     /// Print (or write) the testbed's MJCF model, with a keyframe holding the plate at rest.
     Model(simulate::ModelArgs),
     /// Identify the pads' limit surface in MuJoCo: steady relative twists against a still hand,
-    /// time-averaged friction wrench vs the model's A(γ) (radial and direction error).
+    /// time-averaged friction wrench vs A(γ) and the integrated LS at the realized twist.
     IdentifyLs(simulate::IdentifyArgs),
     /// §IX-B: the closed loop on a scenario file: plan, execute in MuJoCo, measure, estimate μ,
     /// replan, until within tolerance. Exit 0 within tolerance, 1 outside it or infeasible.
