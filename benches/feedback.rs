@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
     // the steps up to mid-slide, measured at 500 Hz with 2 ms latency
     let mut t = 0.0;
     while t < now - 1e-9 {
-        base.record_step(t, 1e-3, 2.06);
+        base.record_step(t, 1e-3, &Vector3::zeros(), 2.06);
         t += 1e-3;
     }
     let m = Measurement {

@@ -62,7 +62,7 @@ pub struct FeedbackSummary {
     pub measurements: usize,
     /// Commands computed while the plan slid.
     pub corrections: usize,
-    /// Largest hand correction: translation (m/s²) and rotation (rad/s²).
+    /// Largest hand correction applied: translation (m/s²) and rotation (rad/s²).
     pub max_hand_accel: [f64; 2],
     /// Range of the top pad force applied (N).
     pub force_range: [f64; 2],
@@ -75,6 +75,8 @@ pub struct FeedbackSummary {
     pub predicted_open_loop_miss_mm: f64,
     /// The filtered deviation from the planned relative pose at the end of the slide (mm).
     pub deviation_at_slide_end_mm: f64,
+    /// The fraction of Table I's accelerations the plan left to the hand (set by the loop).
+    pub reserve: f64,
 }
 
 /// The controller's state over one execution.
@@ -139,6 +141,7 @@ impl SlideController {
                 mu_estimate: reference.mu_plan,
                 predicted_open_loop_miss_mm: 0.0,
                 deviation_at_slide_end_mm: 0.0,
+                reserve: options.reserve,
             },
             slide_end_seen: false,
             last_deviation: e0,
@@ -170,12 +173,15 @@ impl SlideController {
         self.summary
     }
 
-    /// Records the step `[t, t + dt]` that just ran with the current hand correction and the
-    /// applied top force `force`.
-    pub fn record_step(&mut self, t: f64, dt: f64, force: f64) {
+    /// Records the step `[t, t + dt]` that just ran with the hand correction `u` (what was
+    /// applied: the command, or less where Table I clamped it) and the top force `force`.
+    pub fn record_step(&mut self, t: f64, dt: f64, u: &Vector3<f64>, force: f64) {
         let r = self.reference.at(t);
-        let u = self.command.hand_accel;
+        let u = *u;
         self.correction_velocity += u * dt;
+        let max = &mut self.summary.max_hand_accel;
+        max[0] = max[0].max(u.xy().norm());
+        max[1] = max[1].max(u.z.abs());
         let input = StepInput {
             dt,
             sliding: r.phase == Phase::Slide,
@@ -265,9 +271,6 @@ impl SlideController {
                 (self.clamp_force(force, &est.e, now), u)
             }
         };
-        let max = &mut self.summary.max_hand_accel;
-        max[0] = max[0].max(hand_accel.xy().norm());
-        max[1] = max[1].max(hand_accel.z.abs());
         self.command = Command { hand_accel, force };
     }
 

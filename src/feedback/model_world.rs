@@ -151,7 +151,7 @@ pub fn run_model_world(
         if !active {
             continue;
         }
-        controller.record_step(t, dt, force);
+        controller.record_step(t, dt, &u, force);
         let now = t + dt;
         sensor.observe(now, &world.grasp(&h1.q), h1.q.z);
         while let Some(m) = sensor.ready(now) {

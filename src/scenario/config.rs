@@ -561,10 +561,20 @@ impl Scenario {
     /// The planning request of one loop iteration: from grasp `r_init` to the goal, at `mu`,
     /// with the scenario's arm, object and planner settings.
     pub fn plan_request(&self, r_init: Vector3<f64>, mu: f64) -> PlanRequest {
+        self.plan_request_reserving(r_init, mu, self.feedback.reserve)
+    }
+
+    /// [`Scenario::plan_request`] leaving the fraction `reserve` of Table I's joint
+    /// accelerations unused (for the hand feedback's corrections).
+    pub fn plan_request_reserving(
+        &self,
+        r_init: Vector3<f64>,
+        mu: f64,
+        reserve: f64,
+    ) -> PlanRequest {
         let mut arm = self.arm.clone();
-        // the plan leaves the feedback's reserve of Table I's accelerations unused
         for a in &mut arm.qdd_max {
-            *a *= 1.0 - self.feedback.reserve;
+            *a *= 1.0 - reserve;
         }
         PlanRequest {
             r_init,

@@ -125,6 +125,28 @@ fn error(r: &Vector3<f64>, goal: &Vector3<f64>) -> [f64; 2] {
     ]
 }
 
+/// One iteration's plan and the feedback reserve it leaves: the scenario's, or none when no
+/// plan exists with it (the hand feedback then has only what the plan leaves of Table I).
+fn plan_iteration(
+    s: &Scenario,
+    r: &Vector3<f64>,
+    mu: f64,
+    warm: Option<&WarmStart>,
+) -> Result<(Plan, f64)> {
+    let attempt = |reserve: f64| {
+        let req = s.plan_request_reserving(*r, mu, reserve);
+        match warm {
+            Some(w) => plan_warm(&req, w),
+            None => plan(&req),
+        }
+    };
+    let reserve = s.feedback.reserve;
+    match attempt(reserve) {
+        Err(Error::Infeasible { .. }) if reserve > 0.0 => Ok((attempt(0.0)?, 0.0)),
+        other => Ok((other?, reserve)),
+    }
+}
+
 /// Runs the loop: measure → plan → execute → measure (→ estimate μ) until within tolerance,
 /// out of iterations, or infeasible at the estimated μ.
 pub fn run(s: &Scenario, observer: &mut dyn LoopObserver) -> Result<ScenarioReport> {
@@ -175,14 +197,9 @@ pub fn run_warm(
             };
             break;
         }
-        let req = s.plan_request(r_meas, mu);
         let t0 = Instant::now();
         let warm = starts.get(k - 1);
-        let planned = match warm {
-            Some(w) => plan_warm(&req, w),
-            None => plan(&req),
-        };
-        let p = match planned {
+        let p = match plan_iteration(s, &r_meas, mu, warm) {
             Ok(p) => p,
             Err(e @ (Error::Infeasible { .. } | Error::ForwardCheckFailed { .. })) => {
                 let mu_at_least = records
@@ -198,6 +215,7 @@ pub fn run_warm(
             Err(e) => return Err(e),
         };
         let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let (p, reserve) = p;
         let reference = JointReference::from_plan(&p);
         let opts = ExecutionOptions {
             settle: s.settle_hold[0],
@@ -258,7 +276,7 @@ pub fn run_warm(
             plan_ms,
             sim_ms: exec.sim_ms,
             estimate_ms,
-            feedback: exec.feedback,
+            feedback: exec.feedback.map(|f| FeedbackSummary { reserve, ..f }),
         };
         observer.iteration(&record, &p, &exec);
         mu = record.mu_estimate;

@@ -460,7 +460,7 @@ pub fn execute_with_feedback(
             let t_next = (t + tick).min(total);
             (rp.qd, (reference.at(t_next).qd - rp.qd) / (t_next - t))
         };
-        let (q_d, qd_d, qdd_d) = match &loop_fb {
+        let (q_d, qd_d, qdd_d) = match &mut loop_fb {
             Some(f) if t >= 0.0 => f.corrected(testbed, &rp.q, &qd_d, &qdd_d),
             _ => (rp.q, qd_d, qdd_d),
         };
@@ -557,6 +557,8 @@ struct InMotion {
     hand: bool,
     offset: Vector3<f64>,
     velocity: Vector3<f64>,
+    /// The correction the last control tick applied (task space).
+    applied: Vector3<f64>,
     force: f64,
 }
 
@@ -576,33 +578,35 @@ impl InMotion {
             hand: f.options.mode.hand(),
             offset: Vector3::zeros(),
             velocity: Vector3::zeros(),
+            applied: Vector3::zeros(),
             force,
         })
     }
 
     /// The joint reference moved by the hand correction, `δq = J⁻¹δx`, `δq̇ = J⁻¹δẋ`,
-    /// `δq̈ = J⁻¹u`, the accelerations clamped to Table I.
+    /// `δq̈ = J⁻¹u`, the accelerations clamped to Table I; keeps the correction that the
+    /// clamped accelerations realize, `J (q̈_c − q̈)`, as the one applied.
     fn corrected(
-        &self,
+        &mut self,
         testbed: &Testbed,
         q: &Vector3<f64>,
         qd: &Vector3<f64>,
         qdd: &Vector3<f64>,
     ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        self.applied = Vector3::zeros();
         if !self.hand {
             return (*q, *qd, *qdd);
         }
-        let Some(j_inv) = testbed.arm.jacobian(q).try_inverse() else {
+        let j = testbed.arm.jacobian(q);
+        let Some(j_inv) = j.try_inverse() else {
             return (*q, *qd, *qdd);
         };
         let u = self.controller.command().hand_accel;
         let lim = testbed.params().arm.qdd_max;
         let qdd_c = qdd + j_inv * u;
-        (
-            q + j_inv * self.offset,
-            qd + j_inv * self.velocity,
-            Vector3::from_fn(|i, _| qdd_c[i].clamp(-lim[i], lim[i])),
-        )
+        let qdd_c = Vector3::from_fn(|i, _| qdd_c[i].clamp(-lim[i], lim[i]));
+        self.applied = j * (qdd_c - qdd);
+        (q + j_inv * self.offset, qd + j_inv * self.velocity, qdd_c)
     }
 
     fn before_step(&mut self, testbed: &mut Testbed, dt: f64) {
@@ -613,12 +617,10 @@ impl InMotion {
     }
 
     fn after_step(&mut self, testbed: &Testbed, t: f64, dt: f64) {
-        if self.hand {
-            let u = self.controller.command().hand_accel;
-            self.offset += self.velocity * dt + u * (0.5 * dt * dt);
-            self.velocity += u * dt;
-        }
-        self.controller.record_step(t, dt, self.force);
+        let u = self.applied;
+        self.offset += self.velocity * dt + u * (0.5 * dt * dt);
+        self.velocity += u * dt;
+        self.controller.record_step(t, dt, &u, self.force);
         let now = t + dt;
         self.sensor
             .observe(now, &testbed.relative_pose(), testbed.hand_pose().z);
