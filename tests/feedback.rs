@@ -144,6 +144,29 @@ fn in_mujoco_hand_and_grip_land_the_first_shot_at_12_percent_off() {
 }
 
 #[test]
+fn a_clamped_hand_correction_does_not_mislead_the_filter() {
+    // rotation.toml's plan needs all of Table I (no plan with the reserve), so the hand's
+    // corrections hit the joint limits; the filter must be told what was applied
+    let s = Scenario::from_toml(
+        "[grasp]\ninitial = [0.01, 0.005, 170.0]\ngoal = [-0.005, 0.01, 185.0]\n\
+         [friction]\nmu_plan = 0.16\nmu_true = 0.179\n[loop]\nmax_iterations = 1\n\
+         [noise]\nvision_mm = 0.2\n[sensing]\nrate_hz = 500.0\nlatency_ms = 2.0\n\
+         [gripper]\nactuation = \"force\"\n[feedback]\nmode = \"hand+grip\"\n",
+        "rotation",
+    )
+    .unwrap();
+    let r = run(&s, &mut ()).unwrap();
+    let it = &r.iterations[0];
+    let f = it.feedback.unwrap();
+    assert_eq!(f.reserve, 0.0, "planned without the reserve");
+    assert!(
+        it.error[0] <= 1.0 && it.error[1] <= 1.0,
+        "{:?} {f:?}",
+        it.error
+    );
+}
+
+#[test]
 fn a_seeded_feedback_run_is_identical_on_one_and_two_threads() {
     let s = ix_a("[loop]\nmax_iterations = 1\n[noise]\nvision_mm = 0.5\n");
     let s = Scenario { mu_true: 0.15, ..s };
