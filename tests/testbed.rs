@@ -325,11 +325,15 @@ fn the_pressure_patch_shears_pad_2_as_the_numeric_limit_surface() {
         hold(&mut tb, 300);
         let r0 = tb.relative_pose();
         let (top, bottom) = hold(&mut tb, 1000);
+        let creep = 1e3 * (tb.relative_pose() - r0).xy().norm();
+        eprintln!(
+            "pressure patch at {:?}: {top:.4} / {bottom:.4} N, creep {creep:.5} mm/s",
+            r_b.as_slice()
+        );
         assert!(
             (top / f1 - 1.0).abs() < 0.02 && (bottom / f2 - 1.0).abs() < 0.02,
             "{top} {bottom}"
         );
-        let creep = 1e3 * (tb.relative_pose() - r0).xy().norm();
         assert!(creep < 0.05, "creep {creep} mm/s at {r_b}");
     }
     let sphere = identify_limit_surface(&TestbedParams::default(), 0.02).unwrap();
