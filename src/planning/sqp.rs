@@ -214,79 +214,7 @@ pub fn solve_warm(
     let trace = std::env::var_os("SLIDEGRASP_SQP_TRACE").is_some();
     let (g, jac) = sp.derivs(&cur)?;
     let mut st = State::new(cur, g, jac, b, opts);
-    let mut iterations = 0;
-    let mut status = SqpStatus::MaxIterations;
-    while iterations < opts.max_iterations {
-        iterations += 1;
-        if st.abandoned(opts, iterations) {
-            status = SqpStatus::Infeasible;
-            break;
-        }
-        let active: Vec<usize> = (0..m)
-            .filter(|&j| st.cur.c[j] > -opts.active_window)
-            .collect();
-        let qp = match st.subproblem(&sp, &st.cur.c, &active, st.radius) {
-            Ok(qp) => qp,
-            Err(e) => {
-                // A badly conditioned subproblem: restart the Hessian model, shrink the region.
-                if st.radius < 1e-8 {
-                    return Err(e);
-                }
-                st.b = DMatrix::identity(n, n);
-                st.radius *= 0.5;
-                continue;
-            }
-        };
-        if trace {
-            eprintln!(
-                "sqp {iterations:3}: f = {:.6} viol = {:.3e} |p| = {:.3e} radius = {:.3e} rho = {:.1e} active = {}",
-                st.cur.f,
-                violation(&st.cur.c),
-                qp.step.amax(),
-                st.radius,
-                st.rho,
-                active.len()
-            );
-        }
-        let lam_new = st.update_penalties(&qp, &active);
-        let p = qp.step;
-        let model = st.model(&p);
-        let feasible = violation(&st.cur.c) <= opts.feasibility_tol;
-        if model.step_norm < opts.step_tol
-            || (feasible
-                && model.violation <= opts.feasibility_tol
-                && model.decrease <= 1e-9 * (1.0 + st.cur.f.abs()))
-        {
-            status = if feasible {
-                SqpStatus::Converged
-            } else {
-                SqpStatus::Infeasible
-            };
-            break;
-        }
-        if model.pred <= 0.0 {
-            // rows left out of the QP predict a loss: shrink the region and retry
-            st.radius = 0.5 * model.step_norm;
-            if st.radius < 1e-10 {
-                status = SqpStatus::Infeasible;
-                break;
-            }
-            continue;
-        }
-        if let Some((next, p)) = st.trial_step(&sp, &p, &active, &model, trace) {
-            if let Some(end) = st.accept(&sp, next, &p, &lam_new, opts)? {
-                status = end;
-                break;
-            }
-        } else if st.radius < 1e-10 {
-            status = if violation(&st.cur.c) <= opts.feasibility_tol {
-                SqpStatus::Converged
-            } else {
-                SqpStatus::Infeasible
-            };
-            break;
-        }
-    }
+    let (iterations, mut status) = iterate(&sp, &mut st, opts, trace)?;
     let (cur, hessian) = st.answer(opts);
     // The status describes the answer: a run that broke down (its region collapsed, or its
     // violation stalled) answering with a feasible point made no further progress from it,
@@ -308,6 +236,73 @@ pub fn solve_warm(
         status,
         hessian,
     })
+}
+
+/// The SQP's iterations from `st` until a stopping test or the iteration limit: how many, and
+/// how the run ended.
+fn iterate(
+    sp: &Scaled<'_>,
+    st: &mut State,
+    opts: &SqpOptions,
+    trace: bool,
+) -> Result<(usize, SqpStatus)> {
+    let mut iterations = 0;
+    let mut status = SqpStatus::MaxIterations;
+    while iterations < opts.max_iterations {
+        iterations += 1;
+        if st.abandoned(opts, iterations) {
+            status = SqpStatus::Infeasible;
+            break;
+        }
+        let active: Vec<usize> = (0..st.cur.c.len())
+            .filter(|&j| st.cur.c[j] > -opts.active_window)
+            .collect();
+        let qp = match st.subproblem(sp, &st.cur.c, &active, st.radius) {
+            Ok(qp) => qp,
+            Err(e) => {
+                // A badly conditioned subproblem: restart the Hessian model, shrink the region.
+                if st.radius < 1e-8 {
+                    return Err(e);
+                }
+                st.b = DMatrix::identity(st.b.nrows(), st.b.ncols());
+                st.radius *= 0.5;
+                continue;
+            }
+        };
+        if trace {
+            st.trace(iterations, &qp, active.len());
+        }
+        let lam_new = st.update_penalties(&qp, &active);
+        let p = qp.step;
+        let model = st.model(&p);
+        if let Some(end) = st.model_stops(&model, opts) {
+            status = end;
+            break;
+        }
+        if model.pred <= 0.0 {
+            // rows left out of the QP predict a loss: shrink the region and retry
+            st.radius = 0.5 * model.step_norm;
+            if st.radius < 1e-10 {
+                status = SqpStatus::Infeasible;
+                break;
+            }
+            continue;
+        }
+        if let Some((next, p)) = st.trial_step(sp, &p, &active, &model, trace) {
+            if let Some(end) = st.accept(sp, next, &p, &lam_new, opts)? {
+                status = end;
+                break;
+            }
+        } else if st.radius < 1e-10 {
+            status = if violation(&st.cur.c) <= opts.feasibility_tol {
+                SqpStatus::Converged
+            } else {
+                SqpStatus::Infeasible
+            };
+            break;
+        }
+    }
+    Ok((iterations, status))
 }
 
 /// The Hessian model's start: `I`, or `hessian` if it is n × n and finite.
@@ -530,6 +525,34 @@ impl State {
             self.merit_rho = self.merit_rho.max(self.rho);
         }
         lam_new
+    }
+
+    /// One line of `SLIDEGRASP_SQP_TRACE` for the iteration's QP step.
+    fn trace(&self, iterations: usize, qp: &QpSolution, active: usize) {
+        eprintln!(
+            "sqp {iterations:3}: f = {:.6} viol = {:.3e} |p| = {:.3e} radius = {:.3e} rho = {:.1e} active = {active}",
+            self.cur.f,
+            violation(&self.cur.c),
+            qp.step.amax(),
+            self.radius,
+            self.rho,
+        );
+    }
+
+    /// Whether the model's step ends the run: a step below `step_tol`, or at a feasible point
+    /// one that keeps the linearisation feasible and predicts no decrease. Converged if the
+    /// point is feasible, else infeasible.
+    fn model_stops(&self, model: &Model, opts: &SqpOptions) -> Option<SqpStatus> {
+        let feasible = violation(&self.cur.c) <= opts.feasibility_tol;
+        (model.step_norm < opts.step_tol
+            || (feasible
+                && model.violation <= opts.feasibility_tol
+                && model.decrease <= 1e-9 * (1.0 + self.cur.f.abs())))
+        .then_some(if feasible {
+            SqpStatus::Converged
+        } else {
+            SqpStatus::Infeasible
+        })
     }
 
     /// What the quadratic model predicts for the step `p` at the current merit weight.
