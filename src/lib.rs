@@ -14,6 +14,8 @@
 //! | [`scenario`] | §IX-B: the closed loop, μ estimation, scenario files |
 //! | [`simulation`] | §IX in MuJoCo: the MJCF testbed and plan execution |
 //! | [`feedback`] | §X problem 5: in-motion sensing, a force-controlled finger, slide feedback |
+//! | [`study`] | §X: the error budget, each source of error swept over its levels |
+//! | [`plot`] | figures (PNG, SVG) of studies |
 //! | [`recording`] | Rerun recordings of the loop (an observer) |
 //! | [`cli`] | the `slidegrasp` command line |
 #![warn(missing_docs)]
@@ -27,8 +29,10 @@ pub mod friction;
 pub mod one_dof;
 pub mod pinch;
 pub mod planning;
+pub mod plot;
 pub mod recording;
 pub mod scenario;
 pub mod simulation;
+pub mod study;
 
 pub use error::{Error, Result};

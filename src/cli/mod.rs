@@ -10,6 +10,7 @@ mod one_dof;
 mod plan;
 mod scenario;
 mod simulate;
+mod study;
 
 /// Dynamic in-hand sliding regrasps (Shi et al., IEEE T-RO 2017).
 ///
@@ -49,6 +50,14 @@ pub enum Command {
     /// §IX-C: repeatability, many closed loops from randomized initial grasps in parallel;
     /// per-iteration error and planning-time quartiles. Exit 0 when every trial succeeds.
     Batch(scenario::BatchArgs),
+    /// §X's error budget: sweep each source of error (friction, spring force, sensing,
+    /// tracking, contact model, the loop) over its levels, N seeded batch trials per level in
+    /// parallel; writes study.json, study.csv and figures. Exit 0 when it ran.
+    Study(study::StudyArgs),
+    /// Merge `study --shard K/N` outputs into the whole study's rows and redraw its figures.
+    StudyMerge(study::MergeArgs),
+    /// Redraw a study's figures (PNG and SVG) from its study.json.
+    Plot(study::PlotArgs),
 }
 
 /// Errors that end a command, with their exit code.
@@ -129,6 +138,9 @@ where
         Command::IdentifyLs(a) => (done(simulate::run_identify(a)), a.json),
         Command::Scenario(a) => (scenario::run_scenario(a, explicit_rerun), a.json),
         Command::Batch(a) => (scenario::run_batch_cli(a), a.json),
+        Command::Study(a) => (done(study::run_study_cli(a)), a.json),
+        Command::StudyMerge(a) => (done(study::run_merge_cli(a)), a.json),
+        Command::Plot(a) => (done(study::run_plot_cli(a)), a.json),
     };
     match result {
         Ok((report, ok)) => {

@@ -11,7 +11,7 @@ use crate::planning::{Plan, WarmStart, plan};
 use crate::simulation::ExecutionReport;
 
 /// Median, quartiles and extremes of a sample (Fig. 18/19's boxes and whiskers).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Spread {
     /// Smallest.
     pub min: f64,
@@ -99,13 +99,23 @@ impl LoopObserver for Plans {
 /// parallel; each trial's first plan warm from the nominal grasp's plan, and the others'
 /// later plans warm from trial 0's of the same iteration ([`run_warm`]).
 pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
-    let b = scenario.batch;
-    let progress = indicatif::ProgressBar::new(b.trials as u64);
+    let progress = indicatif::ProgressBar::new(scenario.batch.trials as u64);
     progress.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} trials, {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     progress.set_message(scenario.name.clone());
+    let report = run_batch_with(scenario, &progress);
+    progress.finish_and_clear();
+    report
+}
+
+/// [`run_batch`] counting its trials on `progress` (a bar shared with other batches: `study`).
+pub fn run_batch_with(
+    scenario: &Scenario,
+    progress: &indicatif::ProgressBar,
+) -> Result<BatchReport> {
+    let b = scenario.batch;
     // Every trial's first plan starts warm from the nominal grasp's plan (their common
     // neighbour), if it has one. Trial 0 runs first; the others start each later iteration's
     // plan warm from trial 0's plan of that iteration (nearby grasps, similar misses).
@@ -132,7 +142,6 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
             })
             .collect::<Result<Vec<_>>>()?,
     );
-    progress.finish_and_clear();
     let max_it = reports
         .iter()
         .map(|r| r.iterations.len())

@@ -363,6 +363,9 @@ pub struct Scenario {
     pub batch: BatchSettings,
     /// In-motion sensing, actuation and feedback.
     pub feedback: FeedbackOptions,
+    /// What only the simulated world does differently (the study's world-side factors;
+    /// none from a file).
+    pub world: super::WorldErrors,
 }
 
 impl File {
@@ -624,6 +627,7 @@ impl Scenario {
         feedback.validate()?;
         Ok(Self {
             feedback,
+            world: super::WorldErrors::default(),
             name: f.name.unwrap_or_else(|| name.to_string()),
             seed: f.seed,
             initial: pose(f.grasp.initial),

@@ -9,8 +9,10 @@ mod batch;
 mod config;
 mod estimate;
 mod runner;
+mod world;
 
-pub use batch::{BatchReport, Spread, run_batch};
+pub use batch::{BatchReport, Spread, run_batch, run_batch_with};
 pub use config::{BatchSettings, Estimator, Scenario};
 pub use estimate::{MuEstimate, estimate_mu};
+pub use world::WorldErrors;
 pub use runner::{IterationRecord, LoopObserver, ScenarioReport, Verdict, run, run_warm};

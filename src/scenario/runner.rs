@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::feedback::{FeedbackMode, FeedbackSummary, SlideReference};
 use crate::planning::{Plan, WarmStart, plan, plan_warm};
 use crate::simulation::{
-    ExecutionOptions, ExecutionReport, FeedbackSetup, JointReference, Testbed, TestbedParams,
+    ExecutionOptions, ExecutionReport, FeedbackSetup, JointReference, Testbed,
     execute_with_feedback,
 };
 
@@ -161,14 +161,7 @@ pub fn run_warm(
     observer: &mut dyn LoopObserver,
     starts: &[WarmStart],
 ) -> Result<ScenarioReport> {
-    let world = TestbedParams {
-        pinch: s.pinch,
-        mu_true: s.mu_true,
-        arm: s.arm.clone(),
-        timestep: s.timestep,
-        pad_model: s.pad_model,
-        ..TestbedParams::default()
-    };
+    let world = s.testbed_params();
     let mut testbed = Testbed::new(&world)?;
     let arm = Planar3R::new(s.arm.clone())?;
     let mut r_true = s.initial;
@@ -224,6 +217,7 @@ pub fn run_warm(
             kd: s.gains[1],
             vision_mm: s.vision_mm,
             seed: s.seed.wrapping_add(k as u64),
+            control_rate: s.world.control_rate,
             ..ExecutionOptions::default()
         };
         let feedback = (s.feedback.mode != FeedbackMode::None).then(|| FeedbackSetup {

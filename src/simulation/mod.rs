@@ -4,11 +4,13 @@
 //! ([`execute`]). MuJoCo is an independent world: it knows nothing of the planner's model
 //! beyond the physical parameters, so planned vs simulated means something.
 
+mod friction_map;
 mod identify;
 mod model;
 mod reference;
 mod testbed;
 
+pub use friction_map::{FrictionMap, FrictionPattern, MAX_AMPLITUDE};
 pub use identify::{
     LsProbe, ProbeOptions, SERVO_TAU_RANGE, identify_limit_surface, identify_limit_surface_with,
 };

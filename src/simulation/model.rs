@@ -117,6 +117,8 @@ pub struct TestbedParams {
     pub joint_armature: [f64; 3],
     /// Torque limits of the joint motors (N·m).
     pub torque_limit: [f64; 3],
+    /// μ varying over the plate around `mu_true` (none: constant μ).
+    pub friction_map: Option<super::FrictionMap>,
 }
 
 impl Default for TestbedParams {
@@ -135,6 +137,7 @@ impl Default for TestbedParams {
             joint_damping: [0.5, 0.3, 0.05],
             joint_armature: [0.2, 0.1, 0.02],
             torque_limit: [400.0, 200.0, 50.0],
+            friction_map: None,
         }
     }
 }
@@ -159,6 +162,9 @@ impl TestbedParams {
         )?;
         check::positive("plate_thickness", self.plate_thickness)?;
         check::positive("impratio", self.impratio)?;
+        if let Some(m) = &self.friction_map {
+            m.validate()?;
+        }
         for i in 0..3 {
             check::positive(&format!("link_mass[{i}]"), self.link_mass[i])?;
             check::non_negative(&format!("joint_damping[{i}]"), self.joint_damping[i])?;

@@ -7,6 +7,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
+use super::friction_map::FrictionPattern;
 use super::model::TestbedParams;
 use super::reference::JointReference;
 use crate::arm::Planar3R;
@@ -28,6 +29,8 @@ pub struct Testbed {
     pad_bottom: Vec<i32>,
     nv: usize,
     full_m: Vec<f64>,
+    /// The friction map's pattern and the pads' geoms with their friction at μ_true.
+    friction_map: Option<(FrictionPattern, Vec<(usize, [f64; 3])>)>,
 }
 
 pub(super) fn mj_err(what: &str, e: impl std::fmt::Display) -> Error {
@@ -66,8 +69,17 @@ impl Testbed {
         let plate_dof = model.jnt_dofadr()[jx] as usize;
         let press_qpos = model.jnt_qposadr()[jp] as usize;
         let nv = model.ffi().nv as usize;
+        let friction_map = params.friction_map.map(|m| {
+            let base = pad_top
+                .iter()
+                .chain(&pad_bottom)
+                .map(|&g| (g as usize, model.geom_friction()[g as usize]))
+                .collect();
+            (m.pattern(), base)
+        });
         let data = MjData::new(Box::new(model));
         Ok(Self {
+            friction_map,
             data,
             params: params.clone(),
             arm: Planar3R::new(params.arm.clone())?,
@@ -216,9 +228,27 @@ impl Testbed {
         }
     }
 
-    /// One MuJoCo step.
+    /// One MuJoCo step (at the friction map's μ where the pads are, if there is a map).
     pub fn step(&mut self) {
+        self.apply_friction_map();
         self.data.step();
+    }
+
+    /// Scales the pads' geom friction (sliding and torsional, both ∝ μ) to the friction map's
+    /// μ at the pad centre's position on the plate: one μ for the whole contact, as MuJoCo has
+    /// one friction per contact pair.
+    fn apply_friction_map(&mut self) {
+        let Some((pattern, base)) = &self.friction_map else {
+            return;
+        };
+        let r = self.relative_pose();
+        let f = pattern.factor(r.x, r.y);
+        // SAFETY: only friction values change; no size, index or address of the model does.
+        let model = unsafe { self.data.model_mut() };
+        let friction = model.geom_friction_mut();
+        for (g, mu0) in base {
+            friction[*g] = [mu0[0] * f, mu0[1] * f, mu0[2]];
+        }
     }
 
     /// MuJoCo's instability warning since the last [`Testbed::place`], if any: on a NaN,

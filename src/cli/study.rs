@@ -1,0 +1,178 @@
+//! `slidegrasp study`, `study-merge` and `plot`.
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+
+use super::scenario::resolve_scenario;
+use super::{CliError, Report};
+use crate::error::Error;
+use crate::study::{Study, StudyOutput, merge, parse_shard, read_output, run_study};
+
+/// Arguments of `study`.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// The study file: a scenario with a `[study]` section (trials, [[study.factor]] name and
+    /// levels); a bare name is looked up in ./scenarios/ as for `scenario`.
+    pub file: PathBuf,
+    /// Trials per level (overrides `[study] trials`).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Output directory: study.json, study.csv and the figures (default: ./<study>-study).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run the K-th of N disjoint parts (cells i with i mod N = K - 1), e.g. 2/8; merge the
+    /// parts' directories with `study-merge`.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Write into an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print study.json on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `study-merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Output directory of the merged study.
+    pub out: PathBuf,
+    /// The shards' output directories (or their study.json files).
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Write into an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the merged study.json on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// A study's study.json (or its directory).
+    pub report: PathBuf,
+    /// Where the figures go.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write into an existing directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the files written as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Refuses an existing `dir` unless `force`.
+fn fresh_dir(dir: &Path, force: bool) -> Result<(), CliError> {
+    if dir.exists() && !force {
+        return Err(Error::InvalidInput {
+            field: "output directory".into(),
+            value: dir.display().to_string(),
+            limit: "one that does not exist yet (or --force to write into it)".into(),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// Writes the output and its figures into `dir`; the report shows its table.
+fn finish(out: &StudyOutput, dir: &Path) -> Result<Report, CliError> {
+    out.write(dir)?;
+    let mut files = vec![dir.join("study.json"), dir.join("study.csv")];
+    files.extend(crate::plot::study_figures(out, dir)?);
+    let mut text = table(out);
+    for f in &files {
+        text.push_str(&format!("wrote {}\n", f.display()));
+    }
+    let json = serde_json::to_value(out).map_err(|e| CliError::Failed(e.to_string()))?;
+    Ok(Report { json, text })
+}
+
+/// The rows and the budget for a terminal.
+fn table(out: &StudyOutput) -> String {
+    let mut t = format!(
+        "study {} (shard {}/{}): {} trials per level, up to {} iterations, {:.0} s\n\
+         factor               level          success  final mm: median [q1, q3]   deg: median [q1, q3]\n",
+        out.study, out.shard[0], out.shard[1], out.trials, out.max_iterations, out.wall_s
+    );
+    for r in &out.rows {
+        let cells = match (r.ultimate(), &r.failed) {
+            (_, Some(why)) => format!("failed: {why}"),
+            (Some((mm, deg)), None) => format!(
+                "{:7.2} [{:6.2}, {:6.2}]     {:6.2} [{:5.2}, {:5.2}]",
+                mm.median, mm.q1, mm.q3, deg.median, deg.q1, deg.q3
+            ),
+            (None, None) => "no trials".into(),
+        };
+        t.push_str(&format!(
+            "{:<20} {:<14} {:5.0} %   {cells}\n",
+            r.factor,
+            r.level.to_string(),
+            100.0 * r.success_rate
+        ));
+    }
+    if let Some(top) = out.budget.first() {
+        t.push_str(&format!(
+            "dominant factor: {} (median final error {:.2}-{:.2} mm over its levels, worst at {})\n",
+            top.factor, top.median_mm[0], top.median_mm[1], top.worst_level
+        ));
+    }
+    t
+}
+
+/// Runs a study (or one shard of it) and writes its directory.
+pub(super) fn run_study_cli(args: &StudyArgs) -> Result<Report, CliError> {
+    let shard = args
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()?
+        .unwrap_or((1, 1));
+    let file = resolve_scenario(&args.file);
+    let text = std::fs::read_to_string(&file)
+        .map_err(|e| CliError::Input(format!("reading {}: {e}", file.display())))?;
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "study".into());
+    let study = Study::from_toml(&text, &name, args.trials)?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{name}-study")));
+    fresh_dir(&dir, args.force)?;
+    let t0 = Instant::now();
+    let rows = run_study(&study, shard, !args.json)?;
+    let out = StudyOutput::new(&study, shard, rows, t0.elapsed().as_secs_f64());
+    finish(&out, &dir)
+}
+
+/// Merges shard directories into the whole study's and redraws its figures.
+pub(super) fn run_merge_cli(args: &MergeArgs) -> Result<Report, CliError> {
+    let shards = args
+        .shards
+        .iter()
+        .map(|p| Ok((p.display().to_string(), read_output(p)?)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let merged = merge(&shards)?;
+    fresh_dir(&args.out, args.force)?;
+    finish(&merged, &args.out)
+}
+
+/// Redraws a study's figures from its study.json.
+pub(super) fn run_plot_cli(args: &PlotArgs) -> Result<Report, CliError> {
+    let out = read_output(&args.report)?;
+    fresh_dir(&args.out, args.force)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::Input(format!("creating {}: {e}", args.out.display())))?;
+    let files = crate::plot::study_figures(&out, &args.out)?;
+    let text = files
+        .iter()
+        .map(|f| format!("wrote {}\n", f.display()))
+        .collect();
+    let json = serde_json::json!({ "files": files });
+    Ok(Report { json, text })
+}
