@@ -369,6 +369,40 @@ fn the_pressure_patch_shears_pad_2_as_the_numeric_limit_surface() {
 }
 
 #[test]
+fn the_sheared_sphere_meets_a_gamma_at_every_gamma() {
+    use slidegrasp::simulation::{PadModel, identify_limit_surface};
+    let params = TestbedParams {
+        pad_model: PadModel::ShearedSphere,
+        ..TestbedParams::default()
+    };
+    let (f1, f2) = (params.pinch.f_n1().abs(), params.pinch.f_n2());
+    let mut tb = Testbed::new(&params).unwrap();
+    tb.place(&Vector3::from(Q), &Vector3::new(0.03, 0.0, 1.0));
+    hold(&mut tb, 300);
+    let r0 = tb.relative_pose();
+    let (top, bottom) = hold(&mut tb, 1000);
+    let creep = 1e3 * (tb.relative_pose() - r0).xy().norm();
+    assert!(
+        (top / f1 - 1.0).abs() < 0.02 && (bottom / f2 - 1.0).abs() < 0.02 && creep < 0.05,
+        "{top} {bottom} N, creep {creep} mm/s"
+    );
+    // pad 2's ellipsoid at its centre of pressure is A(γ): measured 0.42° mean, 0.86° and
+    // 0.39 % worst at γ = 0.02 m (the soft spheres at the pad centre: 4.51°, 7.25°, 6.5 %)
+    for gamma in [0.0, 0.02] {
+        let probes = identify_limit_surface(&params, gamma).unwrap();
+        for p in &probes {
+            assert!(
+                p.direction_error_deg < 1.5 && p.radial_error.abs() < 0.01,
+                "γ {gamma}, {}: {}° {}",
+                p.kind,
+                p.direction_error_deg,
+                p.radial_error
+            );
+        }
+    }
+}
+
+#[test]
 fn the_patch_pad_model_is_an_independent_check() {
     use slidegrasp::simulation::{PadModel, identify_limit_surface};
     let params = TestbedParams {

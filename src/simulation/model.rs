@@ -40,6 +40,10 @@ pub enum PadModel {
     /// with position: pad 2's `p₂ = C₂ + k y′` (eq. 29, 34-36) at the current γ and y′, so its
     /// friction shears with γ as the numerically integrated limit surface does (eq. 39-43).
     PressurePatch,
+    /// The soft spheres of [`PadModel::SoftSphere`], the bottom one moved at every step to pad
+    /// 2's centre of pressure (from the plate's moment balance at its current grasp): the
+    /// ellipsoid acting there is A(γ), the κ-shear of eq. 45-48 included.
+    ShearedSphere,
 }
 
 /// Point contacts per pad of [`PadModel::PressurePatch`]: four rings of four.
@@ -207,7 +211,7 @@ impl TestbedParams {
         let pad = |name: &str, up: bool, rgba: &str| -> String {
             let side = if up { 1.0 } else { -1.0 };
             match self.pad_model {
-                PadModel::SoftSphere => format!(
+                PadModel::SoftSphere | PadModel::ShearedSphere => format!(
                     r#"<geom name="{name}" type="sphere" pos="0 0 {z}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
                     z = side * (0.5 * h + a)
                 ),
@@ -402,6 +406,7 @@ mod tests {
             PadModel::SoftSphere,
             PadModel::Patch,
             PadModel::PressurePatch,
+            PadModel::ShearedSphere,
         ] {
             let p = TestbedParams {
                 pad_model,

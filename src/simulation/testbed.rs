@@ -8,7 +8,7 @@ use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
 use super::friction_map::FrictionPattern;
-use super::model::TestbedParams;
+use super::model::{PadModel, TestbedParams};
 use super::reference::JointReference;
 use crate::arm::Planar3R;
 use crate::error::{Error, Result, check};
@@ -29,6 +29,9 @@ pub struct Testbed {
     pad_bottom: Vec<i32>,
     nv: usize,
     full_m: Vec<f64>,
+    /// [`PadModel::ShearedSphere`]: the bottom sphere's geom, the ratio `−f_g/f_N2` that puts
+    /// it at pad 2's centre of pressure, and its height.
+    pressure_centre: Option<(usize, f64, f64)>,
     /// The friction map's pattern and the pads' geoms with their friction at μ_true.
     friction_map: Option<(FrictionPattern, Vec<(usize, [f64; 3])>)>,
 }
@@ -69,6 +72,11 @@ impl Testbed {
         let plate_dof = model.jnt_dofadr()[jx] as usize;
         let press_qpos = model.jnt_qposadr()[jp] as usize;
         let nv = model.ffi().nv as usize;
+        let pressure_centre = (params.pad_model == PadModel::ShearedSphere).then(|| {
+            let g = pad_bottom[0] as usize;
+            let p = &params.pinch;
+            (g, -p.f_g() / p.f_n2(), model.geom_pos()[g][2])
+        });
         let friction_map = params.friction_map.map(|m| {
             let base = pad_top
                 .iter()
@@ -90,6 +98,7 @@ impl Testbed {
             pad_bottom,
             nv,
             full_m: vec![0.0; nv * nv],
+            pressure_centre,
         })
     }
 
@@ -122,7 +131,23 @@ impl Testbed {
         self.data.qvel_mut().fill(0.0);
         let press = -self.params.press_force();
         self.data.ctrl_mut()[3] = press;
+        self.follow_pressure_centre();
         self.data.forward();
+    }
+
+    /// [`PadModel::ShearedSphere`]: moves the bottom pad's sphere to pad 2's centre of pressure
+    /// for the plate's CM at `p` (hand frame, the pad centre at the origin). The plate's moment
+    /// balance about the pad centre (eq. 33-34: pad 1's load through the centre, the weight
+    /// `f_g` at the CM) puts pad 2's resultant at `−(f_g/f_N2) p`, 19 % of the way towards the
+    /// CM for Table II; the soft-finger ellipsoid acting there is the sheared A(γ) of eq. 45-50
+    /// exactly (`m_z = m_{z,e} + κ f_{x,e}` is the moment of its force about the pad centre).
+    fn follow_pressure_centre(&mut self) {
+        if let Some((g, ratio, z)) = self.pressure_centre {
+            let q = self.data.qpos();
+            let (px, py) = (q[self.plate_qpos], q[self.plate_qpos + 1]);
+            // SAFETY: only a geom's position changes; no size, count or address does
+            unsafe { self.data.model_mut() }.geom_pos_mut()[g] = [ratio * px, ratio * py, z];
+        }
     }
 
     /// Arm joint positions and velocities.
@@ -228,7 +253,8 @@ impl Testbed {
         }
     }
 
-    /// One MuJoCo step (at the friction map's μ where the pads are, if there is a map).
+    /// One MuJoCo step (pad 2's sphere at its centre of pressure for
+    /// [`PadModel::ShearedSphere`]; at the friction map's μ where the pads are, if there is a map).
     pub fn step(&mut self) {
         self.apply_friction_map();
         self.data.step();
@@ -246,6 +272,7 @@ impl Testbed {
         // SAFETY: only friction values change; no size, index or address of the model does.
         let model = unsafe { self.data.model_mut() };
         let friction = model.geom_friction_mut();
+        self.follow_pressure_centre();
         for (g, mu0) in base {
             friction[*g] = [mu0[0] * f, mu0[1] * f, mu0[2]];
         }
