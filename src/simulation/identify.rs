@@ -491,6 +491,17 @@ mod tests {
                         worst_commanded = worst_commanded.max(p.commanded_direction_error_deg);
                     }
                 }
+                let (worst_deg, worst_radial) = probes
+                    .iter()
+                    .filter(|p| !mixed_only || p.kind.starts_with("COR"))
+                    .fold((0.0f64, 0.0f64), |(d, r), p| {
+                        (d.max(p.direction_error_deg), r.max(p.radial_error.abs()))
+                    });
+                eprintln!(
+                    "γ {gamma}, τ {tau}: {worst_deg:.3}°, {:.3} % worst; at the commanded \
+                     twist {worst_commanded:.1}°",
+                    100.0 * worst_radial
+                );
                 // the same wrenches judged at the commanded twist are far off: the servo's
                 // lag, not the friction, is what that comparison measured
                 assert!(
