@@ -19,6 +19,7 @@ fn bench(c: &mut Criterion) {
             rate_hz: 500.0,
             latency_ms: 2.0,
             vision_mm: 0.2,
+            slip_noise_mm_s: None,
         },
         actuation: Actuation {
             kind: ActuationKind::Force,
@@ -40,6 +41,7 @@ fn bench(c: &mut Criterion) {
         t_taken: now - 2e-3,
         t_ready: now,
         d: d + Vector3::new(1e-4, -1e-4, 1e-3),
+        dd: None,
     };
     c.bench_function("feedback tick (hand+grip, mid-slide, 2 ms latency)", |b| {
         b.iter_batched(

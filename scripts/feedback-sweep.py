@@ -2,7 +2,8 @@
 """What feedback during the slide needs: the first-shot error of the §IX-A regrasp planned
 at μ 0.16 in worlds 12 % less and more frictional (0.141, 0.179), one setting varied at a
 time from the base (hand+grip, vision 0.2 mm at 500 Hz, 2 ms late, a 50 Hz force finger).
-Prints markdown tables: by mode, by μ_true across ±12 %, by sensing rate, noise, latency, force bandwidth, and the
+Prints markdown tables: by mode, by μ_true across ±12 %, by sensing rate, noise, latency, force
+bandwidth, with a pad slip sensor beside the camera, by the error dynamics' bandwidth, and the
 plan's reserve (plan length against landing error).
 
 Run after a release build: python3 scripts/feedback-sweep.py [--bin target/release/slidegrasp]
@@ -23,12 +24,15 @@ BASE = {
     "force_bandwidth_hz": 50.0,
     "reserve": None,
     "bandwidth_hz": 12.0,
+    "slip_noise_mm_s": None,
     "seed": 1,
 }
 
 
 def toml(s, mu_true):
     reserve = "" if s["reserve"] is None else f"reserve = {s['reserve']}\n"
+    slip = ("" if s["slip_noise_mm_s"] is None
+            else f"slip_sensor = true\nslip_noise_mm_s = {s['slip_noise_mm_s']}\n")
     return f"""seed = {s['seed']}
 [grasp]
 initial = [-0.011, -0.022, 164.0]
@@ -43,7 +47,7 @@ vision_mm = {s['vision_mm']}
 [sensing]
 rate_hz = {s['rate_hz']}
 latency_ms = {s['latency_ms']}
-[gripper]
+{slip}[gripper]
 actuation = "{s['actuation']}"
 force_bandwidth_hz = {s['force_bandwidth_hz']}
 [feedback]
@@ -104,6 +108,14 @@ def main():
         table(a.bin, "vision_mm", [0.0, 0.2, 0.5, 1.0], tmp, pool)
         table(a.bin, "latency_ms", [0.0, 2.0, 5.0, 10.0, 20.0], tmp, pool)
         table(a.bin, "force_bandwidth_hz", [5.0, 20.0, 50.0, 200.0], tmp, pool)
+        print("\n| vision σ (mm) | vision only | + slip sensor 2 mm/s | + slip sensor 10 mm/s |"
+              "\n|---|---|---|---|")
+        for v in (0.2, 0.5, 1.0):
+            cells = []
+            for slip in (None, 2.0, 10.0):
+                mm, deg, _ = row(a.bin, {**BASE, "vision_mm": v, "slip_noise_mm_s": slip}, tmp, pool)
+                cells.append(f"{mm:.2f} / {deg:.2f}")
+            print(f"| {v} | " + " | ".join(cells) + " |", flush=True)
         table(a.bin, "bandwidth_hz", [4.0, 8.0, 12.0, 16.0, 24.0], tmp, pool)
         table(a.bin, "reserve", [0.0, 0.05, 0.15, 0.25], tmp, pool)
         table(a.bin, "reserve", [0.0, 0.05, 0.15, 0.25], tmp, pool, mode="hand",

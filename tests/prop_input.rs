@@ -239,9 +239,10 @@ proptest! {
         match (Scenario::from_toml(&text, "prop"), &fault) {
             (Ok(s), None) => prop_assert_eq!(s.seed, 7),
             (Ok(_), Some(f)) => prop_assert!(false, "{f:?} accepted:\n{text}"),
+            // the parser's report (field "scenario") quotes the key, or the check names it
             (Err(Error::InvalidInput { field, value, .. }), Some(f)) => {
-                prop_assert_eq!(&field, "scenario", "{}", text);
-                prop_assert!(value.contains(&f.key()), "{f:?}: {value}\n{text}");
+                let named = if field == "scenario" { &value } else { &field };
+                prop_assert!(named.contains(&f.key()), "{f:?}: {field} = {value}\n{text}");
             }
             (Err(Error::InvalidInput { field, .. }), None) => {
                 prop_assert!(is_schema_key(&field), "refusal names {field:?}:\n{text}");

@@ -10,8 +10,9 @@
 //! * hand: `u = a_des + (ρ̂ n − 1) a_F`, the rest, in all three directions.
 //!
 //! After the slide the grip holds `n = max(1, 1/ρ̂)` (at least the planned friction for
-//! the second sticking phase) and the hand's correction velocity decays with the time
-//! constant T₃ of that phase, so that braking it asks little of the sticking grasp.
+//! the second sticking phase). The hand brakes its correction's velocity within half of the
+//! friction the plan's own sticking leaves ([`BRAKE_SHARE`]; the plan's utilization at the
+//! estimated friction), so that the grasp keeps holding.
 use std::collections::VecDeque;
 
 use nalgebra::Vector3;
@@ -30,6 +31,12 @@ pub const HOLD_MARGIN: f64 = 1.25;
 
 /// Spectral density of the relative acceleration the filter's model leaves out (m²/s³).
 pub const ACCEL_NOISE: f64 = 0.02;
+
+/// The share of the sticking grasp's spare friction that braking the hand correction may
+/// use.
+pub const BRAKE_SHARE: f64 = 0.5;
+/// The brake's time constant where it is not limited by [`BRAKE_SHARE`] (s).
+pub const BRAKE_TIME: f64 = 0.02;
 
 /// What the controller asks for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -207,9 +214,15 @@ impl SlideController {
             self.filter_time = t + s.dt;
             self.inputs.pop_front();
         }
-        let e = m.d - self.reference.at(m.t_taken).d;
+        let r = self.reference.at(m.t_taken);
+        let e = m.d - r.d;
         self.filter.update(&e);
         self.last_deviation = e;
+        if let (Some(dd), Some(s)) = (m.dd, self.options.sensing.slip_noise_mm_s) {
+            let s = s.max(1e-3);
+            self.filter
+                .update_rate(&(dd - r.dd), [s * 1e-3, s * 0.1f64.to_radians()]);
+        }
         // ... and a copy predicts across the latency to now
         let mut now_filter = self.filter.clone();
         for (_, s) in &self.inputs {
@@ -261,17 +274,33 @@ impl SlideController {
                 } else {
                     nominal
                 };
-                // braked with the time constant of the second sticking phase
-                let t3 = (self.reference.end - self.reference.slide.1).max(0.05);
+                let force = self.clamp_force(force, &est.e, now);
                 let u = if mode.hand() {
-                    -self.correction_velocity / t3
+                    self.brake(rho * self.reference.force_ratio(force), r.utilization)
                 } else {
                     Vector3::zeros()
                 };
-                (self.clamp_force(force, &est.e, now), u)
+                (force, u)
             }
         };
         self.command = Command { hand_accel, force };
+    }
+
+    /// The hand correction's velocity braked toward zero within [`BRAKE_SHARE`] of the
+    /// friction the sticking grasp has left at friction scale `sigma` where the plan's own
+    /// sticking uses `utilization` of it (translation and rotation on the elliptic bound).
+    fn brake(&self, sigma: f64, utilization: f64) -> Vector3<f64> {
+        let r = &self.reference;
+        let v = self.correction_velocity;
+        let u = -v / BRAKE_TIME;
+        let spare = (1.0 - utilization / sigma).max(0.0);
+        let friction = BRAKE_SHARE * spare * sigma * r.mu_plan * (2.0 * r.press_force + r.weight);
+        let cap = [
+            friction / r.mass + 1e-9,
+            friction * r.torsion_radius / r.inertia + 1e-9,
+        ];
+        let load = (u.xy().norm() / cap[0]).hypot(u.z / cap[1]);
+        if load > 1.0 { u / load } else { u }
     }
 
     /// The force within the finger's range and at least [`HOLD_MARGIN`] times what holds

@@ -121,19 +121,30 @@ impl RelativeMotionFilter {
 
     /// The measurement update with a measured deviation `z = e + v`.
     pub fn update(&mut self, z: &Vector3<f64>) {
-        let [sp, sa] = self.noise.measurement;
-        // H = [I 0 0]: the innovation covariance is P's top-left block plus R
-        let mut s = self.p.fixed_view::<3, 3>(0, 0).into_owned();
+        let noise = self.noise.measurement;
+        self.update_block(0, z, noise);
+    }
+
+    /// The update with a measured deviation rate `z = ė + v` (a slip sensor) of σ `noise`
+    /// (m/s for x, y; rad/s for θ).
+    pub fn update_rate(&mut self, z: &Vector3<f64>, noise: [f64; 2]) {
+        self.update_block(3, z, noise);
+    }
+
+    /// `H` selects the three states from `row`: the innovation covariance is that diagonal
+    /// block of `P` plus `R`.
+    fn update_block(&mut self, row: usize, z: &Vector3<f64>, [sp, sa]: [f64; 2]) {
+        let mut s = self.p.fixed_view::<3, 3>(row, row).into_owned();
         s[(0, 0)] += sp * sp;
         s[(1, 1)] += sp * sp;
         s[(2, 2)] += sa * sa;
         let Some(s_inv) = s.try_inverse() else {
             return;
         };
-        let k = self.p.fixed_view::<7, 3>(0, 0) * s_inv;
-        let innovation = z - self.x.fixed_rows::<3>(0);
+        let k = self.p.fixed_view::<7, 3>(0, row) * s_inv;
+        let innovation = z - self.x.fixed_rows::<3>(row);
         self.x += k * innovation;
-        let kh_p = k * self.p.fixed_view::<3, 7>(0, 0);
+        let kh_p = k * self.p.fixed_view::<3, 7>(row, 0);
         self.p -= kh_p;
         self.p = (self.p + self.p.transpose()) * 0.5;
     }

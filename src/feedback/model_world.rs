@@ -39,6 +39,11 @@ impl ModelWorld {
         self.object.relative_pose(q_f)
     }
 
+    /// `ḋ = q̇_f − q̇_o` for a hand moving as `hand`.
+    pub fn relative_rate(&self, hand: &HandState) -> Vector3<f64> {
+        hand.qd - self.object.qd
+    }
+
     /// One step of `dt` from hand state `h0` to `h1`, the top pad pressed with `force` (N):
     /// sticking holds while the grasp can (the plate then rides with the hand); sliding is a
     /// semi-implicit Euler step of eq. 16, and the plate re-sticks where the relative twist
@@ -153,7 +158,7 @@ pub fn run_model_world(
         }
         controller.record_step(t, dt, &u, force);
         let now = t + dt;
-        sensor.observe(now, &world.grasp(&h1.q), h1.q.z);
+        sensor.observe(now, &world.grasp(&h1.q), h1.q.z, &world.relative_rate(&h1));
         while let Some(m) = sensor.ready(now) {
             controller.measure(&m, now);
         }

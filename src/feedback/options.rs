@@ -92,6 +92,10 @@ pub struct Sensing {
     pub latency_ms: f64,
     /// σ of each measured position coordinate (mm; the angle gets σ/10 in degrees).
     pub vision_mm: f64,
+    /// A pad slip sensor beside the camera, if any: the relative velocity at the contact,
+    /// measured with the camera's rate and latency, σ on each velocity coordinate (mm/s;
+    /// the angular rate gets σ/10 in degrees per second).
+    pub slip_noise_mm_s: Option<f64>,
 }
 
 impl Default for Sensing {
@@ -100,6 +104,7 @@ impl Default for Sensing {
             rate_hz: 250.0,
             latency_ms: 4.0,
             vision_mm: 0.0,
+            slip_noise_mm_s: None,
         }
     }
 }
@@ -154,6 +159,9 @@ impl FeedbackOptions {
         let (lo, hi) = LATENCY_RANGE;
         check::within("sensing.latency_ms", self.sensing.latency_ms, lo, hi)?;
         check::non_negative("noise.vision_mm", self.sensing.vision_mm)?;
+        if let Some(s) = self.sensing.slip_noise_mm_s {
+            check::non_negative("sensing.slip_noise_mm_s", s)?;
+        }
         check::within("feedback.bandwidth_hz", self.bandwidth_hz, 0.1, 100.0)?;
         check::within("feedback.reserve", self.reserve, 0.0, 0.5)?;
         let a = &self.actuation;

@@ -16,6 +16,8 @@ pub struct ReferencePoint {
     /// The plate's acceleration due to friction, `a_F = M⁻¹ Σ Gᵢ Γᵢ = q̈_o − M⁻¹ g` (world
     /// axes); while sliding a friction scale σ moves the plate's acceleration by `(σ−1) a_F`.
     pub a_f: Vector3<f64>,
+    /// The friction utilization the plan's sticking needs here (0 while it slides).
+    pub utilization: f64,
 }
 
 /// The planned motion on a uniform grid of the execution's time (the plan's samples start
@@ -35,6 +37,12 @@ pub struct SlideReference {
     pub weight: f64,
     /// The pads' radius `a` (m).
     pub pad_radius: f64,
+    /// The plate's mass (kg).
+    pub mass: f64,
+    /// The plate's moment of inertia about its CM (kg m²).
+    pub inertia: f64,
+    /// `c a`: the torsional friction of a pad is `c a μ f_N` (m).
+    pub torsion_radius: f64,
     /// The μ of the plan.
     pub mu_plan: f64,
     /// `∂r_final/∂μ` of the plan (m, m, rad per unit μ), if its sensitivity run had one.
@@ -57,11 +65,16 @@ impl SlideReference {
             .map(|k| {
                 let t = (k as f64 * h - plan.lead_in).clamp(0.0, total);
                 let p = traj.point(traj.phase_at(t), t);
+                let sample = plan
+                    .samples
+                    .partition_point(|s| s.t < k as f64 * h)
+                    .min(plan.samples.len() - 1);
                 ReferencePoint {
                     phase: p.phase,
                     d: p.hand.q - p.q_o,
                     dd: p.hand.qd - p.qd_o,
                     a_f: p.qdd_o - m_inv_g,
+                    utilization: plan.samples[sample].utilization.unwrap_or(0.0),
                 }
             })
             .collect();
@@ -74,6 +87,9 @@ impl SlideReference {
             press_force: params.f_n1().abs(),
             weight: params.f_g().abs(),
             pad_radius: params.a,
+            mass: params.m,
+            inertia: params.inertia,
+            torsion_radius: params.c * params.a,
             mu_plan: params.mu,
             d_r_final_d_mu: plan.sensitivity.d_r_final_d_mu,
         }

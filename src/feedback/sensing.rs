@@ -19,6 +19,8 @@ pub struct Measurement {
     /// The hand relative to the plate, world axes: `d = [R(θ_o) r_xy, r_θ]`, from the
     /// measured body-frame grasp `r_fᴮ` and the hand's angle (joint encoders, exact).
     pub d: Vector3<f64>,
+    /// `ḋ`, if a slip sensor measured it.
+    pub dd: Option<Vector3<f64>>,
 }
 
 /// `d = q_f − q_o` (world axes) from the body-frame grasp `r_b` and the hand angle `theta_f`:
@@ -37,6 +39,7 @@ pub struct VisionSensor {
     latency: f64,
     next: f64,
     noise: Option<(Normal<f64>, Normal<f64>)>,
+    slip: Option<(Normal<f64>, Normal<f64>)>,
     rng: StdRng,
     queue: VecDeque<Measurement>,
 }
@@ -53,7 +56,14 @@ impl VisionSensor {
         } else {
             None
         };
+        let slip = sensing.slip_noise_mm_s.and_then(|s| {
+            let s = s.max(1e-12);
+            Normal::new(0.0, s * 1e-3)
+                .ok()
+                .zip(Normal::new(0.0, s * 0.1f64.to_radians()).ok())
+        });
         Self {
+            slip,
             period: 1.0 / sensing.rate_hz,
             latency: sensing.latency_ms * 1e-3,
             next: t0,
@@ -63,9 +73,9 @@ impl VisionSensor {
         }
     }
 
-    /// Offers the true state at time `t` (called every simulation step): measures it if a
-    /// measurement is due.
-    pub fn observe(&mut self, t: f64, r_b: &Vector3<f64>, theta_f: f64) {
+    /// Offers the true state at time `t` (called every simulation step): the grasp `r_b`,
+    /// the hand angle and the true `ḋ`; measures them if a measurement is due.
+    pub fn observe(&mut self, t: f64, r_b: &Vector3<f64>, theta_f: f64, dd: &Vector3<f64>) {
         if t + 1e-9 < self.next {
             return;
         }
@@ -77,10 +87,18 @@ impl VisionSensor {
             r.y += n.sample(&mut self.rng);
             r.z += n_th.sample(&mut self.rng);
         }
+        let dd = self.slip.map(|(n, n_th)| {
+            Vector3::new(
+                dd.x + n.sample(&mut self.rng),
+                dd.y + n.sample(&mut self.rng),
+                dd.z + n_th.sample(&mut self.rng),
+            )
+        });
         self.queue.push_back(Measurement {
             t_taken: t,
             t_ready: t + self.latency,
             d: world_relative(&r, theta_f),
+            dd,
         });
     }
 

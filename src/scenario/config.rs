@@ -44,6 +44,8 @@
 //! [sensing]             # the plate in the hand, measured during the motion
 //! rate_hz = 250.0       # 50-10000
 //! latency_ms = 4.0      # 0-100; the noise is [noise] vision_mm
+//! slip_sensor = false   # a pad slip sensor beside the camera (same rate and latency) ...
+//! slip_noise_mm_s = 2.0 # ... its σ per velocity coordinate (mm/s; σ/10 deg/s on the angle)
 //! [feedback]
 //! mode = "none"         # "hand", "grip", "hand+grip" (grip needs actuation = "force")
 //! bandwidth_hz = 12.0   # the corrected relative motion's natural frequency
@@ -219,6 +221,8 @@ impl Default for GripperSection {
 struct SensingSection {
     rate_hz: f64,
     latency_ms: f64,
+    slip_sensor: bool,
+    slip_noise_mm_s: f64,
 }
 
 impl Default for SensingSection {
@@ -227,6 +231,8 @@ impl Default for SensingSection {
         Self {
             rate_hz: s.rate_hz,
             latency_ms: s.latency_ms,
+            slip_sensor: false,
+            slip_noise_mm_s: 2.0,
         }
     }
 }
@@ -616,6 +622,7 @@ impl Scenario {
                 rate_hz: f.sensing.rate_hz,
                 latency_ms: f.sensing.latency_ms,
                 vision_mm: f.noise.vision_mm,
+                slip_noise_mm_s: f.sensing.slip_sensor.then_some(f.sensing.slip_noise_mm_s),
             },
             actuation: Actuation {
                 kind: f.gripper.actuation,

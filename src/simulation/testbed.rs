@@ -198,6 +198,22 @@ impl Testbed {
         f
     }
 
+    /// `ḋ`, the rate of the hand's pose relative to the plate in world axes
+    /// (`d = q_f − q_o = −R(θ_f) p`, `θ_d = −φ` for the plate at `p`, `φ` in the hand frame):
+    /// what a slip sensor at the pads measures.
+    pub fn relative_rate(&self) -> Vector3<f64> {
+        let q = self.data.qpos();
+        let (px, py) = (q[self.plate_qpos], q[self.plate_qpos + 1]);
+        let v = self.relative_velocity();
+        let (q_arm, qd_arm) = self.joints();
+        let hand = self.arm.forward(&q_arm);
+        let w = (self.arm.jacobian(&q_arm) * qd_arm).z;
+        // ḋ_xy = −R(θ_f)(ω S p + ṗ) with S p = (−p_y, p_x)
+        let (s, c) = hand.z.sin_cos();
+        let (ax, ay) = (-w * py + v.x, w * px + v.y);
+        Vector3::new(-(c * ax - s * ay), -(s * ax + c * ay), -v.z)
+    }
+
     /// The plate's velocity relative to the hand (hand-frame axes): `[ẋ, ẏ, θ̇]`.
     pub fn relative_velocity(&self) -> Vector3<f64> {
         let v = self.data.qvel();
@@ -679,8 +695,12 @@ impl InMotion {
         self.velocity += u * dt;
         self.controller.record_step(t, dt, &u, self.force);
         let now = t + dt;
-        self.sensor
-            .observe(now, &testbed.relative_pose(), testbed.hand_pose().z);
+        self.sensor.observe(
+            now,
+            &testbed.relative_pose(),
+            testbed.hand_pose().z,
+            &testbed.relative_rate(),
+        );
         while let Some(m) = self.sensor.ready(now) {
             self.controller.measure(&m, now);
         }
