@@ -272,6 +272,7 @@ impl Testbed {
     /// One MuJoCo step (pad 2's sphere at its centre of pressure for
     /// [`PadModel::ShearedSphere`]; at the friction map's μ where the pads are, if there is a map).
     pub fn step(&mut self) {
+        self.follow_pressure_centre();
         self.apply_friction_map();
         self.data.step();
     }
@@ -288,7 +289,6 @@ impl Testbed {
         // SAFETY: only friction values change; no size, index or address of the model does.
         let model = unsafe { self.data.model_mut() };
         let friction = model.geom_friction_mut();
-        self.follow_pressure_centre();
         for (g, mu0) in base {
             friction[*g] = [mu0[0] * f, mu0[1] * f, mu0[2]];
         }
