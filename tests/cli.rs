@@ -1,18 +1,7 @@
 //! The `slidegrasp` binary: one JSON object per `--json` run, exit code 2 with a one-line
 //! message naming the value and its limit for bad input, never a panic.
-use std::process::Command;
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::run_cli as run;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let (code, out, err) = run(args);

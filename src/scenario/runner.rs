@@ -218,7 +218,6 @@ pub fn run_warm(
             vision_mm: s.vision_mm,
             seed: s.seed.wrapping_add(k as u64),
             control_rate: s.world.control_rate,
-            ..ExecutionOptions::default()
         };
         let feedback = (s.feedback.mode != FeedbackMode::None).then(|| FeedbackSetup {
             reference: SlideReference::from_plan(&p, s.timestep),

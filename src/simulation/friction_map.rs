@@ -66,3 +66,12 @@ impl FrictionPattern {
         1.0 + self.amplitude * sum / self.waves.len() as f64
     }
 }
+
+/// A friction map on a model's pads: the pattern and each pad geom's friction at μ_true.
+#[derive(Debug, Clone)]
+pub(super) struct PadFriction {
+    /// The map's pattern.
+    pub pattern: FrictionPattern,
+    /// `(geom id, friction at μ_true)` of every pad geom.
+    pub base: Vec<(usize, [f64; 3])>,
+}

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
-use super::friction_map::FrictionPattern;
+use super::friction_map::PadFriction;
 use super::model::{PadModel, TestbedParams};
 use super::reference::JointReference;
 use crate::arm::Planar3R;
@@ -33,7 +33,7 @@ pub struct Testbed {
     /// it at pad 2's centre of pressure, and its height.
     pressure_centre: Option<(usize, f64, f64)>,
     /// The friction map's pattern and the pads' geoms with their friction at μ_true.
-    friction_map: Option<(FrictionPattern, Vec<(usize, [f64; 3])>)>,
+    friction_map: Option<PadFriction>,
 }
 
 pub(super) fn mj_err(what: &str, e: impl std::fmt::Display) -> Error {
@@ -83,7 +83,10 @@ impl Testbed {
                 .chain(&pad_bottom)
                 .map(|&g| (g as usize, model.geom_friction()[g as usize]))
                 .collect();
-            (m.pattern(), base)
+            PadFriction {
+                pattern: m.pattern(),
+                base,
+            }
         });
         let data = MjData::new(Box::new(model));
         Ok(Self {
@@ -281,15 +284,15 @@ impl Testbed {
     /// μ at the pad centre's position on the plate: one μ for the whole contact, as MuJoCo has
     /// one friction per contact pair.
     fn apply_friction_map(&mut self) {
-        let Some((pattern, base)) = &self.friction_map else {
+        let Some(map) = &self.friction_map else {
             return;
         };
         let r = self.relative_pose();
-        let f = pattern.factor(r.x, r.y);
+        let f = map.pattern.factor(r.x, r.y);
         // SAFETY: only friction values change; no size, index or address of the model does.
         let model = unsafe { self.data.model_mut() };
         let friction = model.geom_friction_mut();
-        for (g, mu0) in base {
+        for (g, mu0) in &map.base {
             friction[*g] = [mu0[0] * f, mu0[1] * f, mu0[2]];
         }
     }

@@ -55,3 +55,16 @@ pub fn four_finger_grasp() -> GraspLimitSurface {
     ];
     GraspLimitSurface::new(contacts).unwrap()
 }
+
+/// Runs the `slidegrasp` binary with `args`: exit code, stdout, stderr.
+pub fn run_cli(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
