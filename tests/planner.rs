@@ -239,8 +239,8 @@ fn unreachable_goals_are_errors_naming_the_constraint() {
     // μ = 1.5 and 5: the starts are sized from the friction but their slides are shortened
     // so the sticking phases stay within reach, and a failed start reports its least
     // violating iterate; so the verdict is the violation of a motion the arm could make
-    // (measured 6-34 times Table I's accelerations with clarabel, up to 192 with the
-    // `quadprog` feature, whose rotation search at μ = 5 ends elsewhere), growing with μ.
+    // (measured 6-34 times Table I's accelerations with clarabel solving the SQP's QPs),
+    // growing with μ.
     // Starts beginning up to 1.5 m from the base would give verdicts of 10⁸-10¹¹, and a
     // search that breaks down everywhere "planner failed: no initial guess could be
     // evaluated".
@@ -313,9 +313,9 @@ fn an_execution_that_re_sticks_mid_slide_integrates_and_is_continuous_in_mu() {
     use slidegrasp::planning::{DesignVars, SlideProfile, Trajectory};
     let req = request(REPOS.0, REPOS.1, 0.2);
     assert!(plan(&req).unwrap().sensitivity.mu_plus.is_ok());
-    // that plan's design variables (clarabel's QPs; with the `quadprog` feature the planner
-    // lands elsewhere, where μ + 5 % does not re-stick), so the integrator is tested on the
-    // same hand motion in every build
+    // that plan's design variables when clarabel solved the SQP's QPs (another QP solver
+    // may land the planner elsewhere, where μ + 5 % does not re-stick), so the integrator
+    // is tested on this hand motion whatever solves them
     const VARS: [f64; 15] = [
         0.8329043324313162,
         0.21253119177675242,

@@ -36,7 +36,6 @@ mod wrench;
 pub use contact::{Contact, Utilization, UtilizationMethod};
 pub use ellipsoid::EllipsoidLs;
 pub use grasp::GraspLimitSurface;
-// the SQP's subproblems use clarabel unless the `quadprog` feature replaces it
-#[cfg(not(feature = "quadprog"))]
+// for the SQP's subproblems that its own QP solver fails on (planning::qp)
 pub(crate) use socp::{Accuracy, solve_conic};
 pub use wrench::{transform_wrench_to_body, wrench_map};

@@ -1,5 +1,5 @@
-//! A small SQP for smooth inequality-constrained problems; clarabel solves the QPs (or, with
-//! the `quadprog` feature, a dense active-set method: [`super::qp`]).
+//! A small SQP for smooth inequality-constrained problems; a dense active-set method solves
+//! its QPs ([`super::qp`]).
 //!
 //! Problem: `min f(x)` s.t. `c(x) ≤ 0`, `lb ≤ x ≤ ub`, in scaled variables `z = x / scale`.
 //! Each iteration linearises (forward differences of [`Nlp::surrogate`], which may replace
