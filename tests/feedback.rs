@@ -103,6 +103,27 @@ fn the_model_world_landing_degrades_smoothly_with_vision_noise() {
 }
 
 #[test]
+fn a_slip_sensor_beside_a_noisy_camera_lands_closer_in_the_model_world() {
+    let s = ix_a("");
+    let p = ix_a_plan(&s);
+    let mean_error = |slip: Option<f64>| {
+        let total: f64 = (1..=4)
+            .map(|seed| {
+                let mut o = with(&s, FeedbackMode::HandGrip, 1.0, 2.0);
+                o.sensing.slip_noise_mm_s = slip;
+                run_model_world(&p, &o, 0.16 * 0.88, seed).unwrap().error[0]
+            })
+            .sum();
+        total / 4.0
+    };
+    let (vision, both) = (mean_error(None), mean_error(Some(2.0)));
+    assert!(
+        both < 0.5 * vision,
+        "vision only {vision} mm, with slip {both} mm"
+    );
+}
+
+#[test]
 fn mode_none_executes_exactly_as_without_feedback() {
     let text = std::fs::read_to_string("scenarios/repos.toml").unwrap();
     let plain = run(&Scenario::from_toml(&text, "repos").unwrap(), &mut ()).unwrap();
@@ -123,10 +144,10 @@ fn mode_none_executes_exactly_as_without_feedback() {
 #[test]
 fn in_mujoco_hand_and_grip_land_the_first_shot_at_12_percent_off() {
     for mu_true in [0.141, 0.179] {
-        let s = ix_a(&format!(
+        let s = ix_a(
             "[loop]\nmax_iterations = 1\n[noise]\nvision_mm = 0.2\n[sensing]\nrate_hz = 500.0\n\
-             latency_ms = 2.0\n"
-        ));
+             latency_ms = 2.0\n",
+        );
         let s = Scenario { mu_true, ..s };
         let r = run(&s, &mut ()).unwrap();
         let it = &r.iterations[0];
