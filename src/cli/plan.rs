@@ -11,8 +11,8 @@ use crate::arm::ArmConfig;
 use crate::error::Error;
 use crate::pinch::PinchParams;
 use crate::planning::{
-    ForwardCheck, Objective, Plan, PlanRequest, PlannerOptions, WarmStart, max_feasible_mu, plan,
-    plan_warm,
+    ForwardCheck, Objective, Plan, PlanRequest, PlannerOptions, WarmStart, max_feasible_mu,
+    nearest_feasible_goal, plan, plan_warm,
 };
 
 /// Arguments of `plan`.
@@ -204,7 +204,7 @@ pub(super) fn run(args: &PlanArgs) -> Result<(Report, bool), CliError> {
     };
     let p = match planned {
         Ok(p) => p,
-        Err(e) => return no_plan(args, e, max_mu),
+        Err(e) => return no_plan(args, &req, e, max_mu),
     };
     if let Some(path) = &args.out {
         write_csv(&p, path, args.force)?;
@@ -239,11 +239,42 @@ impl PlanArgs {
     }
 }
 
+/// The nearest goal on the way that plans ([`nearest_feasible_goal`], 6 bisections: within
+/// 1/64 of the way), as JSON (null if none of the tried ones plans) and as a sentence.
+fn nearest_goal(req: &PlanRequest) -> Result<(serde_json::Value, String), CliError> {
+    Ok(match nearest_feasible_goal(req, 6)? {
+        Some(n) => {
+            let g = [n.goal.x, n.goal.y, n.goal.z.to_degrees()];
+            let t = n.plan.vars.t1 + n.plan.vars.t2 + n.plan.vars.t3;
+            (
+                json!({"goal": g, "fraction": n.fraction, "shortfall_mm": n.shortfall[0],
+                    "shortfall_deg": n.shortfall[1], "t_total": t}),
+                format!(
+                    "; the nearest goal on the way that plans: {:.4},{:.4},{:.2} ({:.0} % of \
+                     the way, {:.2} mm / {:.2} deg short)",
+                    g[0],
+                    g[1],
+                    g[2],
+                    100.0 * n.fraction,
+                    n.shortfall[0],
+                    n.shortfall[1]
+                ),
+            )
+        }
+        None => (
+            serde_json::Value::Null,
+            "; no goal on the way plans either".into(),
+        ),
+    })
+}
+
 /// A goal without a plan: with --json, an infeasible goal or a failed forward check gets a
-/// JSON verdict (the message still goes to stderr, and the exit code is 1); otherwise the
-/// error, with the largest feasible μ if it was asked for.
+/// JSON verdict with the nearest goal on the way that plans (the message still goes to
+/// stderr, and the exit code is 1); otherwise the error, with the largest feasible μ if it
+/// was asked for.
 fn no_plan(
     args: &PlanArgs,
+    req: &PlanRequest,
     e: Error,
     max_mu: Option<serde_json::Value>,
 ) -> Result<(Report, bool), CliError> {
@@ -252,10 +283,12 @@ fn no_plan(
         None => e.to_string(),
     };
     let verdict = |e: &Error, mut json: serde_json::Value| {
-        let text = message(e);
+        let (nearest, sentence) = nearest_goal(req)?;
+        let text = message(e) + &sentence;
         eprintln!("error: {text}");
         json["error"] = text.clone().into();
         json["max_mu"] = max_mu.clone().unwrap_or_default();
+        json["nearest_goal"] = nearest;
         Ok((Report { json, text }, false))
     };
     match e {

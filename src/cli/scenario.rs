@@ -216,9 +216,22 @@ pub struct BatchArgs {
     pub json: bool,
 }
 
-/// Runs a repeatability batch; exit 0 when every trial ended within tolerance.
+/// Runs a repeatability batch, or a loop survey if the file has a `[survey]`; exit 0 when
+/// every trial (of a survey: with a first plan) ended within tolerance.
 pub(super) fn run_batch_cli(args: &BatchArgs) -> Result<(Report, bool), CliError> {
     let scenario = load(&args.file, args.report.as_deref(), args.force)?;
+    if let Some(v) = scenario.survey {
+        let report = crate::scenario::run_survey(&scenario, &v)?;
+        let json = save_json(&report, args.report.as_deref())?;
+        let ok = report.success == report.first_plan;
+        return Ok((
+            Report {
+                json,
+                text: survey_text(&scenario, &report),
+            },
+            ok,
+        ));
+    }
     let report = crate::scenario::run_batch(&scenario)?;
     let json = save_json(&report, args.report.as_deref())?;
     let mut t = format!(
@@ -238,4 +251,68 @@ pub(super) fn run_batch_cli(args: &BatchArgs) -> Result<(Report, bool), CliError
     }
     let ok = report.success_rate == 1.0;
     Ok((Report { json, text: t }, ok))
+}
+
+/// A survey's summary as text: counts, verdicts, error quantiles per iteration, times.
+fn survey_text(s: &Scenario, r: &crate::scenario::SurveyReport) -> String {
+    let mut t = format!(
+        "survey {}: {} trials, {} with a first plan; {} of those within {} mm / {} deg in <= {} \
+         iterations ({:.1} %); grasp lost: {}\n",
+        s.name,
+        r.trials,
+        r.first_plan,
+        r.success,
+        s.tolerance_mm,
+        s.tolerance_deg,
+        s.max_iterations,
+        100.0 * r.success_rate,
+        r.grasp_lost
+    );
+    let list = |m: &std::collections::BTreeMap<String, usize>| {
+        m.iter()
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    t.push_str(&format!("verdicts (first plan): {}\n", list(&r.verdicts)));
+    t.push_str(&format!(
+        "no first plan, binding: {}\n",
+        list(&r.no_first_plan)
+    ));
+    t.push_str(&format!(
+        "guard replans: {}, best-effort plans: {}\n",
+        r.guard_replans, r.best_effort
+    ));
+    t.push_str("iter  error mm: min / q1 / median / q3 / max (n)   deg: median / max\n");
+    for (k, (e, d)) in r.error_mm.iter().zip(&r.error_deg).enumerate() {
+        if let (Some(e), Some(d)) = (e, d) {
+            t.push_str(&format!(
+                "{:>4}  {:6.2} / {:6.2} / {:6.2} / {:6.2} / {:6.2} (n={})   {:5.2} / {:5.2}\n",
+                k + 1,
+                e.min,
+                e.q1,
+                e.median,
+                e.q3,
+                e.max,
+                e.n,
+                d.median,
+                d.max
+            ));
+        }
+    }
+    if let Some(e) = &r.final_error_mm {
+        t.push_str(&format!(
+            "final error mm: median {:.3}, q3 {:.3}, max {:.3}\n",
+            e.median, e.q3, e.max
+        ));
+    }
+    for (name, sp) in [("plan", &r.plan_ms), ("simulation", &r.sim_ms)] {
+        if let Some(p) = sp {
+            t.push_str(&format!(
+                "{name} ms per iteration: median {:.0} ({:.0}-{:.0})\n",
+                p.median, p.min, p.max
+            ));
+        }
+    }
+    t
 }

@@ -2,6 +2,7 @@
 //! object with a plan's *hand* motion (stick or slip decided by the model, not copied from the
 //! plan), and the final grasp's sensitivity to μ and to the normal force.
 use nalgebra::Vector3;
+use serde::Serialize;
 
 use super::plan::{ForwardCheck, Sensitivity};
 use super::trajectory::Trajectory;
@@ -101,4 +102,47 @@ pub(super) fn sensitivity(
         normal_minus,
         normal_plus,
     }
+}
+
+/// Where the model takes the plate under a plan's hand motion in a world at `mu`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Excursion {
+    /// The μ of the world it was run in.
+    pub mu: f64,
+    /// Final grasp (m, m, rad).
+    pub final_r_b: [f64; 3],
+    /// Largest γ = |r_xy| on the way, the hold included (m).
+    pub gamma_peak: f64,
+}
+
+/// Runs `plan`'s hand motion (and a 0.1 s hold) through the model at `mu` instead of the
+/// planning μ: the final grasp and the largest γ reached (sampled every 2 ms and at every
+/// slip event), for checking that a plan keeps the plate in the pinch when μ is lower than
+/// planned.
+pub fn excursion(plan: &super::Plan, mu: f64) -> Result<Excursion> {
+    let traj = plan.trajectory();
+    let model = PinchGrasp::new(PinchParams {
+        mu,
+        ..plan.request.params
+    })?;
+    let hand = WithHold {
+        traj: &traj,
+        hold: 0.1,
+    };
+    let opts = IntegratorOptions {
+        step: 5e-4,
+        sample_interval: 0.002,
+    };
+    let sim = simulate(&model, &hand, &plan.request.r_init, &opts)?;
+    let gamma_peak = sim
+        .samples
+        .iter()
+        .map(|s| s.r_b.xy().norm())
+        .fold(sim.final_r_b.xy().norm(), f64::max);
+    let r = sim.final_r_b;
+    Ok(Excursion {
+        mu,
+        final_r_b: [r.x, r.y, r.z],
+        gamma_peak,
+    })
 }

@@ -30,6 +30,7 @@ mod aggregate;
 mod cubic;
 mod forward;
 mod guess;
+mod nearest;
 mod plan;
 mod planner;
 mod problem;
@@ -40,6 +41,8 @@ pub mod sqp;
 mod trajectory;
 
 pub use cubic::Cubic;
+pub use forward::{Excursion, excursion};
+pub use nearest::{NearestGoal, nearest_feasible_goal, no_plan};
 pub use plan::{ForwardCheck, Plan, PlanSample, Sensitivity, WarmStart};
 pub use planner::{max_feasible_mu, plan, plan_warm};
 pub use request::{CoarseSearch, Objective, PlanRequest, PlannerOptions, RATE_RANGE};

@@ -9,11 +9,14 @@
 //! [friction]
 //! mu_plan = 0.16     # the planner's first μ (Table II)
 //! mu_true = 0.15     # the simulated world's μ
+//! uncertainty = 0.12 # 0-0.5: the loop keeps the plate in the pinch for μ this far below
+//! first_shot = "checked"  # or "low": the first shot planned at mu_plan (1 - uncertainty)
 //! [loop]
 //! max_iterations = 3
 //! tolerance_mm = 1.0
 //! tolerance_deg = 1.0
 //! estimator = "slip" # or "none" (the paper's loop)
+//! best_effort = true # no plan to the goal: plan the nearest reachable grasp on the way
 //! [noise]
 //! vision_mm = 0.0    # σ of the grasp measurement (mm; the angle gets σ/10 in degrees)
 //! [planner]
@@ -51,6 +54,14 @@
 //! bandwidth_hz = 12.0   # the corrected relative motion's natural frequency
 //! reserve = 0.15        # Table I acceleration the plan leaves to the hand (0.15 in the
 //!                       # hand modes, 0 otherwise)
+//! [survey]              # `batch` runs a loop survey ([grasp] optional); defaults shown
+//! trials = 200
+//! initial_x_mm = [-12.0, 12.0]
+//! initial_y_mm = [-18.0, 18.0]
+//! initial_deg = [168.0, 192.0]
+//! move_mm = [3.0, 20.0]   # the move's length; its direction uniform
+//! move_deg = 10.0         # the turn, uniform within ±
+//! mu_true_spread = 0.12   # mu_true = mu_plan (1 + u), |u| <= this
 //! ```
 use nalgebra::Vector3;
 use serde::Deserialize;
@@ -81,11 +92,30 @@ struct GraspSection {
     goal: [f64; 3],
 }
 
+/// How a plan is kept from throwing the plate out when μ is lower than planned
+/// (`[friction] first_shot`, with `uncertainty`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FirstShot {
+    /// Plan at the current μ; if the model, driven by that plan's hand motion in a world at
+    /// μ(1 − uncertainty), takes the plate beyond [`GUARD_GAMMA`] · γ_max, replan at
+    /// μ(1 − uncertainty) (which undershoots in every world within the uncertainty).
+    Checked,
+    /// Plan the first shot at μ_plan(1 − uncertainty) (the paper's underestimated μ); later
+    /// iterations as `checked`.
+    Low,
+}
+
+/// The fraction of γ_max a plan may take the plate to in the model at μ(1 − uncertainty).
+pub const GUARD_GAMMA: f64 = 0.9;
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct FrictionSection {
     mu_plan: f64,
     mu_true: f64,
+    uncertainty: f64,
+    first_shot: FirstShot,
 }
 
 impl Default for FrictionSection {
@@ -93,6 +123,8 @@ impl Default for FrictionSection {
         Self {
             mu_plan: 0.16,
             mu_true: 0.16,
+            uncertainty: 0.12,
+            first_shot: FirstShot::Checked,
         }
     }
 }
@@ -104,6 +136,7 @@ struct LoopSection {
     tolerance_mm: f64,
     tolerance_deg: f64,
     estimator: Estimator,
+    best_effort: bool,
 }
 
 impl Default for LoopSection {
@@ -113,6 +146,7 @@ impl Default for LoopSection {
             tolerance_mm: 1.0,
             tolerance_deg: 1.0,
             estimator: Estimator::Slip,
+            best_effort: true,
         }
     }
 }
@@ -286,13 +320,64 @@ pub struct BatchSettings {
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct SurveySection {
+    trials: usize,
+    initial_x_mm: [f64; 2],
+    initial_y_mm: [f64; 2],
+    initial_deg: [f64; 2],
+    move_mm: [f64; 2],
+    move_deg: f64,
+    mu_true_spread: f64,
+}
+
+impl Default for SurveySection {
+    fn default() -> Self {
+        Self {
+            trials: 200,
+            initial_x_mm: [-12.0, 12.0],
+            initial_y_mm: [-18.0, 18.0],
+            initial_deg: [168.0, 192.0],
+            move_mm: [3.0, 20.0],
+            move_deg: 10.0,
+            mu_true_spread: 0.12,
+        }
+    }
+}
+
+/// A loop survey (`[survey]`, run by `batch`): each trial draws its initial grasp uniformly
+/// from the ranges, a move of uniform length in `move_mm` in a uniform direction and a turn
+/// uniform within ± `move_deg`, and `mu_true = mu_plan (1 + u)`, u uniform within ±
+/// `mu_true_spread` (seeded; draws with a grasp beyond γ_max are drawn again).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurveySettings {
+    /// Number of trials.
+    pub trials: usize,
+    /// Initial x range (mm).
+    pub initial_x_mm: [f64; 2],
+    /// Initial y range (mm).
+    pub initial_y_mm: [f64; 2],
+    /// Initial angle range (deg).
+    pub initial_deg: [f64; 2],
+    /// Move length range (mm).
+    pub move_mm: [f64; 2],
+    /// Turn half-width (deg).
+    pub move_deg: f64,
+    /// Relative half-width of `mu_true` around `mu_plan`.
+    pub mu_true_spread: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct File {
     #[serde(default)]
     name: Option<String>,
     #[serde(default = "default_seed")]
     seed: u64,
-    grasp: GraspSection,
+    #[serde(default)]
+    grasp: Option<GraspSection>,
+    #[serde(default)]
+    survey: Option<SurveySection>,
     #[serde(default)]
     friction: FrictionSection,
     #[serde(default, rename = "loop")]
@@ -344,6 +429,15 @@ pub struct Scenario {
     pub tolerance_deg: f64,
     /// μ update rule.
     pub estimator: Estimator,
+    /// The relative error of μ the loop guards against ([`FirstShot`]).
+    pub uncertainty: f64,
+    /// How the guard plans.
+    pub first_shot: FirstShot,
+    /// When no plan reaches the goal, plan and execute the nearest reachable grasp on the
+    /// way ([`crate::planning::nearest_feasible_goal`]).
+    pub best_effort: bool,
+    /// The loop survey's ranges (`batch` runs a survey when present).
+    pub survey: Option<SurveySettings>,
     /// Vision noise σ (mm).
     pub vision_mm: f64,
     /// Planner objective.
@@ -389,20 +483,42 @@ impl File {
         })
     }
 
+    /// The grasp (given, or drawn by a survey).
+    fn grasp(&self) -> Result<GraspSection> {
+        match (&self.grasp, &self.survey) {
+            (Some(g), _) => Ok(g.clone()),
+            // a survey draws every trial's grasps; the scenario's own are its first draw's
+            // stand-in, the middle of the ranges
+            (None, Some(v)) => {
+                let mid = |r: [f64; 2]| 0.5 * (r[0] + r[1]);
+                let p = [
+                    1e-3 * mid(v.initial_x_mm),
+                    1e-3 * mid(v.initial_y_mm),
+                    mid(v.initial_deg),
+                ];
+                Ok(GraspSection {
+                    initial: p,
+                    goal: p,
+                })
+            }
+            (None, None) => Err(Error::InvalidInput {
+                field: "grasp".into(),
+                value: "missing".into(),
+                limit: "a [grasp] section (initial, goal) unless the file has a [survey]".into(),
+            }),
+        }
+    }
+
     /// The grasps finite, μ within range, the loop's, the noise's and the planner's settings.
     fn check_loop_and_planner(&self) -> Result<()> {
-        for (i, v) in self
-            .grasp
-            .initial
-            .iter()
-            .chain(&self.grasp.goal)
-            .enumerate()
-        {
+        let grasp = self.grasp()?;
+        for (i, v) in grasp.initial.iter().chain(&grasp.goal).enumerate() {
             check::finite(if i < 3 { "grasp.initial" } else { "grasp.goal" }, *v)?;
         }
         let (lo, hi) = crate::pinch::MU_RANGE;
         check::within("friction.mu_plan", self.friction.mu_plan, lo, hi)?;
         check::within("friction.mu_true", self.friction.mu_true, lo, hi)?;
+        check::within("friction.uncertainty", self.friction.uncertainty, 0.0, 0.5)?;
         if self.loop_.max_iterations == 0 {
             return Err(key_err("loop.max_iterations", 0.0, ">= 1"));
         }
@@ -450,6 +566,39 @@ impl File {
         let rest = crate::simulation::MAX_REST;
         check::within("simulation.settle", self.simulation.settle, 0.0, rest)?;
         check::within("simulation.hold", self.simulation.hold, 0.0, rest)?;
+        Ok(())
+    }
+
+    /// The survey's trials and ranges.
+    fn check_survey(&self) -> Result<()> {
+        let Some(v) = &self.survey else {
+            return Ok(());
+        };
+        if v.trials == 0 {
+            return Err(key_err("survey.trials", 0.0, ">= 1"));
+        }
+        for (key, r) in [
+            ("survey.initial_x_mm", v.initial_x_mm),
+            ("survey.initial_y_mm", v.initial_y_mm),
+            ("survey.initial_deg", v.initial_deg),
+            ("survey.move_mm", v.move_mm),
+        ] {
+            check::finite(key, r[0])?;
+            check::finite(key, r[1])?;
+            if r[1] < r[0] {
+                return Err(key_err(
+                    key,
+                    r[1],
+                    &format!("[lo, hi] with hi >= lo = {}", r[0]),
+                ));
+            }
+        }
+        check::within("survey.initial_deg", v.initial_deg[0], -360.0, 360.0)?;
+        check::within("survey.initial_deg", v.initial_deg[1], -360.0, 360.0)?;
+        check::within("survey.move_mm", v.move_mm[0], 0.0, 100.0)?;
+        check::within("survey.move_mm", v.move_mm[1], 0.0, 100.0)?;
+        check::within("survey.move_deg", v.move_deg, 0.0, 180.0)?;
+        check::within("survey.mu_true_spread", v.mu_true_spread, 0.0, 0.9)?;
         Ok(())
     }
 
@@ -509,10 +658,8 @@ impl File {
     /// Both grasps within the pinch's reach, `gamma <= gamma_max` (eq. 38).
     fn check_grasps_within_reach(&self, pinch: &PinchParams) -> Result<()> {
         let gmax = pinch.gamma_max();
-        for (key, p) in [
-            ("grasp.initial", self.grasp.initial),
-            ("grasp.goal", self.grasp.goal),
-        ] {
+        let grasp = self.grasp()?;
+        for (key, p) in [("grasp.initial", grasp.initial), ("grasp.goal", grasp.goal)] {
             let g = p[0].hypot(p[1]);
             if g > gmax {
                 return Err(Error::InvalidInput {
@@ -605,6 +752,7 @@ impl Scenario {
         f.check_loop_and_planner()?;
         f.check_simulation()?;
         f.check_batch()?;
+        f.check_survey()?;
         f.check_object_and_gripper()?;
         let pinch = f.pinch();
         pinch.validate().map_err(pinch_key)?;
@@ -632,19 +780,32 @@ impl Scenario {
             },
         };
         feedback.validate()?;
+        let grasp = f.grasp()?;
         Ok(Self {
             feedback,
             world: super::WorldErrors::default(),
             name: f.name.unwrap_or_else(|| name.to_string()),
             seed: f.seed,
-            initial: pose(f.grasp.initial),
-            goal: pose(f.grasp.goal),
+            initial: pose(grasp.initial),
+            goal: pose(grasp.goal),
             mu_plan: f.friction.mu_plan,
             mu_true: f.friction.mu_true,
             max_iterations: f.loop_.max_iterations,
             tolerance_mm: f.loop_.tolerance_mm,
             tolerance_deg: f.loop_.tolerance_deg,
             estimator: f.loop_.estimator,
+            uncertainty: f.friction.uncertainty,
+            first_shot: f.friction.first_shot,
+            best_effort: f.loop_.best_effort,
+            survey: f.survey.map(|v| SurveySettings {
+                trials: v.trials,
+                initial_x_mm: v.initial_x_mm,
+                initial_y_mm: v.initial_y_mm,
+                initial_deg: v.initial_deg,
+                move_mm: v.move_mm,
+                move_deg: v.move_deg,
+                mu_true_spread: v.mu_true_spread,
+            }),
             vision_mm: f.noise.vision_mm,
             objective: f.planner.objective,
             margin: f.planner.margin,

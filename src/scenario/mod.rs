@@ -9,10 +9,14 @@ mod batch;
 mod config;
 mod estimate;
 mod runner;
+mod survey;
 mod world;
 
 pub use batch::{BatchReport, Spread, run_batch, run_batch_with};
-pub use config::{BatchSettings, Estimator, Scenario};
+pub use config::{BatchSettings, Estimator, FirstShot, GUARD_GAMMA, Scenario, SurveySettings};
 pub use estimate::{MuEstimate, estimate_mu};
+pub use runner::{
+    BestEffort, Guard, IterationRecord, LoopObserver, ScenarioReport, Verdict, run, run_warm,
+};
+pub use survey::{SurveyReport, SurveyTrial, run_survey, survey_trial};
 pub use world::WorldErrors;
-pub use runner::{IterationRecord, LoopObserver, ScenarioReport, Verdict, run, run_warm};
