@@ -140,6 +140,30 @@ fn study_and_plot_write_the_rows_and_valid_figures() {
 }
 
 #[test]
+fn plot_of_a_scenario_draws_its_regrasp_figures() {
+    let dir = scratch("regrasp");
+    let out = dir.join("figs");
+    let (code, stdout, err) = run(&[
+        "plot",
+        "scenarios/repos.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["files"].as_array().unwrap().len(), 6);
+    for stem in ["paths", "joints", "relative_pose"] {
+        check_png(&out.join(format!("{stem}.png")));
+        check_svg(&out.join(format!("{stem}.svg")));
+    }
+    let svg = std::fs::read_to_string(out.join("relative_pose.svg")).unwrap();
+    // a planned and a simulated curve for each iteration run
+    assert!(svg.contains("iteration 1 planned") && svg.contains("iteration 1 simulated"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn merged_shards_give_exactly_the_whole_studys_rows() {
     let study = Study::from_toml(STUDY, "mini", Some(2)).unwrap();
     let whole = run_study(&study, (1, 1), false).unwrap();

@@ -52,7 +52,9 @@ pub struct MergeArgs {
 /// Arguments of `plot`.
 #[derive(Debug, Args)]
 pub struct PlotArgs {
-    /// A study's study.json (or its directory).
+    /// A study's study.json (or its directory): its figures; or a scenario file (.toml, a bare
+    /// name looked up in ./scenarios/): run its loop and draw the regrasp's figures (paths
+    /// Fig. 11-12, joints against Table I Fig. 13, relative pose per iteration Fig. 14/16).
     pub report: PathBuf,
     /// Where the figures go.
     #[arg(long)]
@@ -162,17 +164,49 @@ pub(super) fn run_merge_cli(args: &MergeArgs) -> Result<Report, CliError> {
     finish(&merged, &args.out)
 }
 
-/// Redraws a study's figures from its study.json.
+/// Redraws a study's figures from its study.json, or runs a scenario and draws its regrasp.
 pub(super) fn run_plot_cli(args: &PlotArgs) -> Result<Report, CliError> {
-    let out = read_output(&args.report)?;
+    let is_scenario = args.report.extension().is_some_and(|e| e == "toml")
+        || (!args.report.exists() && resolve_scenario(&args.report) != args.report);
+    let draw = |dir: &Path| -> Result<Vec<PathBuf>, CliError> {
+        if is_scenario {
+            Ok(plot_scenario(&args.report, dir)?)
+        } else {
+            Ok(crate::plot::study_figures(
+                &read_output(&args.report)?,
+                dir,
+            )?)
+        }
+    };
+    if !is_scenario {
+        read_output(&args.report)?;
+    }
     fresh_dir(&args.out, args.force)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| CliError::Input(format!("creating {}: {e}", args.out.display())))?;
-    let files = crate::plot::study_figures(&out, &args.out)?;
+    let files = draw(&args.out)?;
     let text = files
         .iter()
         .map(|f| format!("wrote {}\n", f.display()))
         .collect();
     let json = serde_json::json!({ "files": files });
     Ok(Report { json, text })
+}
+
+/// Runs the scenario `file` recording its executions and draws its figures into `dir`.
+fn plot_scenario(file: &Path, dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let file = resolve_scenario(file);
+    let text = std::fs::read_to_string(&file).map_err(|e| Error::InvalidInput {
+        field: file.display().to_string(),
+        value: e.to_string(),
+        limit: "a readable scenario file".into(),
+    })?;
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let scenario = crate::scenario::Scenario::from_toml(&text, &name)?;
+    let mut rec = crate::plot::RegraspRecorder::default();
+    crate::scenario::run(&scenario, &mut rec)?;
+    crate::plot::regrasp_figures(&rec, &scenario.arm, dir, &scenario.name)
 }

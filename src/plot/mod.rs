@@ -1,4 +1,5 @@
-//! Figures (PNG and SVG) with plotters: panels of median lines with quartile bars. Text is
+//! Figures (PNG and SVG) with plotters: a study's panels of median lines with quartile bars,
+//! and one loop's regrasp figures ([`regrasp_figures`]). Text is
 //! drawn with DejaVu Sans embedded in the binary (ab_glyph), so no system font library is
 //! needed; PNG is encoded by the `png` crate from plotters' RGB buffer.
 use std::path::{Path, PathBuf};
@@ -10,6 +11,9 @@ use plotters::prelude::*;
 use crate::error::{Error, Result};
 use crate::scenario::Spread;
 use crate::study::StudyOutput;
+
+mod regrasp;
+pub use regrasp::{RegraspRecorder, regrasp_figures};
 
 /// One line: a median per x position with its quartiles.
 #[derive(Debug, Clone)]
@@ -63,15 +67,22 @@ fn plot_err(e: impl std::fmt::Display) -> Error {
     }
 }
 
-impl Figure {
-    /// Pixel size: the grid of panels and the title.
+/// Something drawn the same onto either backend.
+trait Draw {
+    /// Pixel size.
+    fn size(&self) -> (u32, u32);
+    /// Draws onto `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>;
+}
+
+impl Draw for Figure {
+    /// The grid of panels and the title.
     fn size(&self) -> (u32, u32) {
         let cols = self.panels.len().clamp(1, COLUMNS) as u32;
         let rows = self.panels.len().div_ceil(COLUMNS).max(1) as u32;
         (cols * PANEL_PX.0, rows * PANEL_PX.1 + 40)
     }
 
-    /// Draws onto `root`.
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         root.fill(&WHITE).map_err(plot_err)?;
         let area = root.titled(&self.title, (FONT, 22)).map_err(plot_err)?;
@@ -82,28 +93,35 @@ impl Figure {
         }
         root.present().map_err(plot_err)
     }
+}
 
+impl Figure {
     /// Writes `dir/stem.png` and `dir/stem.svg`; returns their paths.
     pub fn save(&self, dir: &Path, stem: &str) -> Result<[PathBuf; 2]> {
-        register_font();
-        let (w, h) = self.size();
-        let mut rgb = vec![0u8; (w * h * 3) as usize];
-        self.draw(&BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area())?;
-        let mut svg = String::new();
-        self.draw(&SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area())?;
-        let png_path = dir.join(format!("{stem}.png"));
-        let svg_path = dir.join(format!("{stem}.svg"));
-        let write = |p: &Path, bytes: &[u8]| {
-            std::fs::write(p, bytes).map_err(|e| Error::InvalidInput {
-                field: p.display().to_string(),
-                value: e.to_string(),
-                limit: "a writable directory".into(),
-            })
-        };
-        write(&png_path, &encode_png(&rgb, w, h)?)?;
-        write(&svg_path, svg.as_bytes())?;
-        Ok([png_path, svg_path])
+        save(self, dir, stem)
     }
+}
+
+/// Writes `figure` as `dir/stem.png` and `dir/stem.svg`; returns their paths.
+fn save(figure: &impl Draw, dir: &Path, stem: &str) -> Result<[PathBuf; 2]> {
+    register_font();
+    let (w, h) = figure.size();
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    figure.draw(&BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area())?;
+    let mut svg = String::new();
+    figure.draw(&SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area())?;
+    let png_path = dir.join(format!("{stem}.png"));
+    let svg_path = dir.join(format!("{stem}.svg"));
+    let write = |p: &Path, bytes: &[u8]| {
+        std::fs::write(p, bytes).map_err(|e| Error::InvalidInput {
+            field: p.display().to_string(),
+            value: e.to_string(),
+            limit: "a writable directory".into(),
+        })
+    };
+    write(&png_path, &encode_png(&rgb, w, h)?)?;
+    write(&svg_path, svg.as_bytes())?;
+    Ok([png_path, svg_path])
 }
 
 fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, check};
 use crate::scenario::WorldErrors;
-use crate::simulation::{FrictionMap, MAX_AMPLITUDE};
+use crate::simulation::{FrictionMap, MAX_AMPLITUDE, TIMESTEP_RANGE};
 
 /// A factor's level: a number, or a name for the categorical factors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,7 +101,7 @@ pub const FACTORS: [Factor; 13] = [
     Factor {
         name: "timestep",
         meaning: "MuJoCo's time step (s; the 2 ms control tick in whole steps)",
-        domain: Domain::Range(1e-4, 2e-3),
+        domain: Domain::Range(TIMESTEP_RANGE.0, TIMESTEP_RANGE.1),
     },
     Factor {
         name: "estimator",
