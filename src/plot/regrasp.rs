@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Draw, FONT, plot_err, save};
+use super::{Draw, FONT, legend, plot_err, save};
 use crate::arm::ArmConfig;
 use crate::error::Result;
 use crate::planning::Plan;
@@ -93,13 +93,7 @@ fn draw_lines<DB: DrawingBackend>(
         .label(&c.name)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font((FONT, 11))
-        .draw()?;
-    Ok(())
+    legend(&mut chart)
 }
 
 /// Panels of curves in a grid under a title.
@@ -211,36 +205,34 @@ fn joints(rec: &RegraspRecorder, arm: &ArmConfig, dir: &Path, name: &str) -> Res
         .collect();
     let mut panels = Vec::new();
     for j in 0..3 {
-        let curve = |what: &str, points: Vec<(f64, f64)>| Curve {
-            name: format!("joint {} {what}", j + 1),
-            points,
-            color: color(j),
-            dashed: false,
-        };
-        panels.push(LinePanel {
-            title: format!("joint {} position", j + 1),
-            x_desc: "t (s)".into(),
-            y_desc: "q (rad)".into(),
-            limits: vec![arm.q_min[j], arm.q_max[j]],
-            curves: vec![curve("q", s.iter().map(|x| (x.t, x.q[j])).collect())],
-        });
-        panels.push(LinePanel {
-            title: format!("joint {} speed", j + 1),
-            x_desc: "t (s)".into(),
-            y_desc: "qd (rad/s)".into(),
-            limits: vec![-arm.qd_max[j], arm.qd_max[j]],
-            curves: vec![curve("qd", s.iter().map(|x| (x.t, x.qd[j])).collect())],
-        });
-        panels.push(LinePanel {
-            title: format!("joint {} acceleration", j + 1),
-            x_desc: "t (s)".into(),
-            y_desc: "qdd (rad/s^2)".into(),
-            limits: vec![-arm.qdd_max[j], arm.qdd_max[j]],
-            curves: vec![curve(
-                "qdd",
-                s.iter().zip(&qdd).map(|(x, a)| (x.t, a[j])).collect(),
-            )],
-        });
+        let rows = [
+            ("position", "q (rad)", [arm.q_min[j], arm.q_max[j]], {
+                s.iter().map(|x| (x.t, x.q[j])).collect::<Vec<_>>()
+            }),
+            ("speed", "qd (rad/s)", [-arm.qd_max[j], arm.qd_max[j]], {
+                s.iter().map(|x| (x.t, x.qd[j])).collect()
+            }),
+            (
+                "acceleration",
+                "qdd (rad/s^2)",
+                [-arm.qdd_max[j], arm.qdd_max[j]],
+                { s.iter().zip(&qdd).map(|(x, a)| (x.t, a[j])).collect() },
+            ),
+        ];
+        for (what, unit, limits, points) in rows {
+            panels.push(LinePanel {
+                title: format!("joint {} {what}", j + 1),
+                x_desc: "t (s)".into(),
+                y_desc: unit.into(),
+                limits: limits.to_vec(),
+                curves: vec![Curve {
+                    name: format!("joint {} {what}", j + 1),
+                    points,
+                    color: color(j),
+                    dashed: false,
+                }],
+            });
+        }
     }
     let title = format!("{name}: joints of iteration 1 and Table I limits (Fig. 13)");
     save_lines(dir, "joints", &title, &panels, 3)
