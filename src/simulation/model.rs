@@ -183,14 +183,118 @@ impl TestbedParams {
         self.pinch.f_n1().abs()
     }
 
+    /// One pad's geoms (`up`: the top pad) for the pad model.
+    fn pad_geoms(&self, name: &str, up: bool, rgba: &str) -> String {
+        let (a, h, mu, sr) = (
+            self.pinch.a,
+            self.plate_thickness,
+            self.mu_true,
+            self.solref_time,
+        );
+        let torsion = self.pinch.c * a * mu;
+        let side = if up { 1.0 } else { -1.0 };
+        match self.pad_model {
+            PadModel::SoftSphere | PadModel::ShearedSphere => format!(
+                r#"<geom name="{name}" type="sphere" pos="0 0 {z}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
+                z = side * (0.5 * h + a)
+            ),
+            PadModel::Patch => {
+                let rs = 0.25 * a;
+                let ring = 7.0 / 9.0 * a;
+                (0..7)
+                    .map(|k| {
+                        let (x, y) = if k == 0 {
+                            (0.0, 0.0)
+                        } else {
+                            let t = (k - 1) as f64 * std::f64::consts::FRAC_PI_3;
+                            (ring * t.cos(), ring * t.sin())
+                        };
+                        format!(
+                            r#"<geom name="{name}_{k}" type="sphere" pos="{x} {y} {z}" size="{rs}" mass="0.003" condim="3" friction="{mu} 0 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
+                            z = side * (0.5 * h + rs)
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n              ")
+            }
+            PadModel::PressurePatch => {
+                // the top pad's points sit in its pivot body, whose origin is the contact
+                // centre on the plate's top face
+                let rs = 0.125 * a;
+                let z = if up { rs } else { -(0.5 * h + rs) };
+                let m = 0.02 / PRESSURE_PATCH_POINTS as f64;
+                pressure_patch_points(a)
+                    .iter()
+                    .enumerate()
+                    .map(|(k, [x, y])| {
+                        format!(
+                            r#"<geom name="{name}_{k}" type="sphere" pos="{x} {y} {z}" size="{rs}" mass="{m}" condim="3" friction="{mu} 0 0" priority="1" solref="{PRESSURE_PATCH_SOLREF} 1" solimp="{PRESSURE_PATCH_IMPEDANCE} {PRESSURE_PATCH_IMPEDANCE} 0.001" contype="2" conaffinity="1" rgba="{rgba}"/>"#
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n                ")
+            }
+        }
+    }
+
+    /// The top pad's geoms, and the plate's tilt joints: the pressure patch puts the top pad on
+    /// a pivot (hinges about x and y at its contact centre) and lets the plate tilt about its CM.
+    fn top_pad_and_tilt(&self) -> (String, &'static str) {
+        let h = self.plate_thickness;
+        let tilting = self.pad_model == PadModel::PressurePatch;
+        let pad_top = if tilting {
+            // the slide carries the pivot: it needs a mass of its own (gravity-compensated)
+            format!(
+                r#"<inertial pos="0 0 0" mass="0.005" diaginertia="1e-7 1e-7 1e-7"/>
+          <body name="pad_top_pivot" pos="0 0 {z}" gravcomp="1">
+            <joint name="pad_top_pivot_x" type="hinge" axis="1 0 0" armature="1e-4" damping="1e-3"/>
+            <joint name="pad_top_pivot_y" type="hinge" axis="0 1 0" armature="1e-4" damping="1e-3"/>
+            {geoms}
+          </body>"#,
+                z = 0.5 * h,
+                geoms = self.pad_geoms("pad_top", true, "0.9 0.4 0.2 1")
+            )
+        } else {
+            self.pad_geoms("pad_top", true, "0.9 0.4 0.2 1")
+        };
+        let plate_tilt = if tilting {
+            r#"
+          <joint name="plate_tilt_x" type="hinge" axis="1 0 0"/>
+          <joint name="plate_tilt_y" type="hinge" axis="0 1 0"/>"#
+        } else {
+            ""
+        };
+        (pad_top, plate_tilt)
+    }
+
+    /// The keyframe element holding the plate at rest in the pinch with the arm at `q`.
+    fn keyframe_xml(&self, keyframe: Option<[f64; 3]>) -> String {
+        let tilting = self.pad_model == PadModel::PressurePatch;
+        // the keyframe's qpos: the arm, then zeros for the press, pivot and plate joints
+        let n_zeros = if tilting { 9 } else { 5 };
+        keyframe
+            .map(|q| {
+                format!(
+                    r#"
+  <keyframe>
+    <key name="pinch_at_rest" qpos="{} {} {}{}" ctrl="0 0 0 {}"/>
+  </keyframe>"#,
+                    q[0],
+                    q[1],
+                    q[2],
+                    " 0".repeat(n_zeros),
+                    -self.press_force()
+                )
+            })
+            .unwrap_or_default()
+    }
+
     /// MJCF text. `keyframe` adds a keyframe holding the plate at rest in the pinch with the
     /// arm at `q` (and the press applied), for MuJoCo's own viewer.
     pub fn mjcf(&self, keyframe: Option<[f64; 3]>) -> String {
         let p = &self.pinch;
         let [l1, l2, l3] = self.arm.links;
-        let (a, h) = (p.a, self.plate_thickness);
-        let mu = self.mu_true;
-        let torsion = p.c * a * mu;
+        let h = self.plate_thickness;
         let g = p.g;
         let (gy, gz) = (-g * p.alpha.sin(), -g * p.alpha.cos());
         let izz = p.inertia;
@@ -207,94 +311,8 @@ impl TestbedParams {
             )
         };
         let [bx, by, bt] = self.arm.base;
-        let sr = self.solref_time;
-        let pad = |name: &str, up: bool, rgba: &str| -> String {
-            let side = if up { 1.0 } else { -1.0 };
-            match self.pad_model {
-                PadModel::SoftSphere | PadModel::ShearedSphere => format!(
-                    r#"<geom name="{name}" type="sphere" pos="0 0 {z}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
-                    z = side * (0.5 * h + a)
-                ),
-                PadModel::Patch => {
-                    let rs = 0.25 * a;
-                    let ring = 7.0 / 9.0 * a;
-                    (0..7)
-                        .map(|k| {
-                            let (x, y) = if k == 0 {
-                                (0.0, 0.0)
-                            } else {
-                                let t = (k - 1) as f64 * std::f64::consts::FRAC_PI_3;
-                                (ring * t.cos(), ring * t.sin())
-                            };
-                            format!(
-                                r#"<geom name="{name}_{k}" type="sphere" pos="{x} {y} {z}" size="{rs}" mass="0.003" condim="3" friction="{mu} 0 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
-                                z = side * (0.5 * h + rs)
-                            )
-                        })
-                        .collect::<Vec<_>>()
-                        .join("\n              ")
-                }
-                PadModel::PressurePatch => {
-                    // the top pad's points sit in its pivot body, whose origin is the contact
-                    // centre on the plate's top face
-                    let rs = 0.125 * a;
-                    let z = if up { rs } else { -(0.5 * h + rs) };
-                    let m = 0.02 / PRESSURE_PATCH_POINTS as f64;
-                    pressure_patch_points(a)
-                        .iter()
-                        .enumerate()
-                        .map(|(k, [x, y])| {
-                            format!(
-                                r#"<geom name="{name}_{k}" type="sphere" pos="{x} {y} {z}" size="{rs}" mass="{m}" condim="3" friction="{mu} 0 0" priority="1" solref="{PRESSURE_PATCH_SOLREF} 1" solimp="{PRESSURE_PATCH_IMPEDANCE} {PRESSURE_PATCH_IMPEDANCE} 0.001" contype="2" conaffinity="1" rgba="{rgba}"/>"#
-                            )
-                        })
-                        .collect::<Vec<_>>()
-                        .join("\n                ")
-                }
-            }
-        };
-        // the pressure patch: the top pad on a pivot (hinges about x and y at its contact
-        // centre), the plate free to tilt about its CM
-        let tilting = self.pad_model == PadModel::PressurePatch;
-        let pad_top = if tilting {
-            // the slide carries the pivot: it needs a mass of its own (gravity-compensated)
-            format!(
-                r#"<inertial pos="0 0 0" mass="0.005" diaginertia="1e-7 1e-7 1e-7"/>
-              <body name="pad_top_pivot" pos="0 0 {z}" gravcomp="1">
-                <joint name="pad_top_pivot_x" type="hinge" axis="1 0 0" armature="1e-4" damping="1e-3"/>
-                <joint name="pad_top_pivot_y" type="hinge" axis="0 1 0" armature="1e-4" damping="1e-3"/>
-                {geoms}
-              </body>"#,
-                z = 0.5 * h,
-                geoms = pad("pad_top", true, "0.9 0.4 0.2 1")
-            )
-        } else {
-            pad("pad_top", true, "0.9 0.4 0.2 1")
-        };
-        let plate_tilt = if tilting {
-            r#"
-              <joint name="plate_tilt_x" type="hinge" axis="1 0 0"/>
-              <joint name="plate_tilt_y" type="hinge" axis="0 1 0"/>"#
-        } else {
-            ""
-        };
-        // the keyframe's qpos: the arm, then zeros for the press, pivot and plate joints
-        let n_zeros = if tilting { 9 } else { 5 };
-        let key = keyframe
-            .map(|q| {
-                format!(
-                    r#"
-  <keyframe>
-    <key name="pinch_at_rest" qpos="{} {} {}{}" ctrl="0 0 0 {}"/>
-  </keyframe>"#,
-                    q[0],
-                    q[1],
-                    q[2],
-                    " 0".repeat(n_zeros),
-                    -self.press_force()
-                )
-            })
-            .unwrap_or_default();
+        let (pad_top, plate_tilt) = self.top_pad_and_tilt();
+        let key = self.keyframe_xml(keyframe);
         format!(
             r#"<mujoco model="slidegrasp WAM 1/4/6 pinch">
   <!-- Generated by slidegrasp (src/simulation/model.rs) from the paper's Table I/II values. -->
@@ -361,7 +379,7 @@ impl TestbedParams {
             c2 = cap(l2, 0.03, self.link_mass[1]),
             c3 = cap(l3, 0.02, self.link_mass[2]),
             tool = self.arm.tool_angle,
-            pad_bottom = pad("pad_bottom", false, "0.2 0.4 0.9 1"),
+            pad_bottom = self.pad_geoms("pad_bottom", false, "0.2 0.4 0.9 1"),
             pad_top = pad_top,
             hh = 0.5 * h,
             m = p.m,
