@@ -407,32 +407,7 @@ pub(crate) fn solve_limited(qp: &DenseQp, limit: usize) -> Result<Solution> {
     let mut in_set = vec![false; m];
     let beta_of = |f: &Factors| -> Vec<f64> { f.active.iter().map(|&j| rows.beta[j]).collect() };
 
-    // the starting working set: the simple bounds that stop a variable without curvature
-    // from running down its linear cost (the SQP's elastic slacks at t = 0)
-    let pushed: Vec<usize> = (0..m)
-        .filter(|&j| {
-            let r = rows.row(j);
-            r.len() == 1 && {
-                let (c, v) = r[0];
-                // nᵀx ≥ β with n = v e_c bounds x_c below when v > 0
-                g_qp[c] != 0.0
-                    && (v > 0.0) == (g_qp[c] > 0.0)
-                    && p_s[c * n..c * n + n].iter().all(|&v| v == 0.0)
-            }
-        })
-        .collect();
-    for &p in &pushed {
-        if in_set[p] || f.qa() == n {
-            continue;
-        }
-        f.project(&rows, p, &mut d);
-        let dn: f64 = d.iter().map(|v| v * v).sum();
-        let d2n: f64 = d[f.qa()..].iter().map(|v| v * v).sum();
-        if d2n > START_DEPENDENT * dn {
-            f.add(p, &mut d);
-            in_set[p] = true;
-        }
-    }
+    start_working_set(&mut f, &rows, g_qp, &p_s, &mut in_set, &mut d);
     // proximal rounds: round k minimizes ½xᵀPx + qᵀx + ½ε‖x − x_(k−1)‖² (x₀ = 0; the same
     // factors of G, gradient q − εx_(k−1)) from the previous round's working set, until the
     // residual ε(x_k − x_(k−1)) of P's stationarity is at rounding level
@@ -453,20 +428,9 @@ pub(crate) fn solve_limited(qp: &DenseQp, limit: usize) -> Result<Solution> {
         }
 
         loop {
-            // the most violated row, relative to its scale
-            let mut worst = None;
-            let mut worst_s = 0.0;
-            for j in 0..m {
-                if in_set[j] || rows.norm[j] == 0.0 {
-                    continue;
-                }
-                let (s, tol) = rows.slack_tol(j, &x);
-                if s < -tol && s / tol < worst_s {
-                    worst_s = s / tol;
-                    worst = Some(j);
-                }
-            }
-            let Some(p) = worst else { break };
+            let Some(p) = most_violated(&rows, &in_set, &x) else {
+                break;
+            };
             let mut sp = rows.slack(p, &x);
             let mut up = 0.0;
             loop {
@@ -547,18 +511,82 @@ pub(crate) fn solve_limited(qp: &DenseQp, limit: usize) -> Result<Solution> {
             }
         }
     }
-    for (xi, di) in x.iter_mut().zip(&scale) {
+    Ok(unscaled(x, &u, &active, &rows, &scale, iterations))
+}
+
+/// The starting working set: the simple bounds that stop a variable without curvature from
+/// running down its linear cost (the SQP's elastic slacks at t = 0), those independent of
+/// the rows already in.
+fn start_working_set(
+    f: &mut Factors,
+    rows: &Rows,
+    g_qp: &[f64],
+    p_s: &[f64],
+    in_set: &mut [bool],
+    d: &mut [f64],
+) {
+    let n = g_qp.len();
+    let pushed: Vec<usize> = (0..in_set.len())
+        .filter(|&j| {
+            let r = rows.row(j);
+            r.len() == 1 && {
+                let (c, v) = r[0];
+                // nᵀx ≥ β with n = v e_c bounds x_c below when v > 0
+                g_qp[c] != 0.0
+                    && (v > 0.0) == (g_qp[c] > 0.0)
+                    && p_s[c * n..c * n + n].iter().all(|&v| v == 0.0)
+            }
+        })
+        .collect();
+    for &p in &pushed {
+        if in_set[p] || f.qa() == n {
+            continue;
+        }
+        f.project(rows, p, d);
+        let dn: f64 = d.iter().map(|v| v * v).sum();
+        let d2n: f64 = d[f.qa()..].iter().map(|v| v * v).sum();
+        if d2n > START_DEPENDENT * dn {
+            f.add(p, d);
+            in_set[p] = true;
+        }
+    }
+}
+
+/// The most violated row outside the working set, relative to its scale.
+fn most_violated(rows: &Rows, in_set: &[bool], x: &[f64]) -> Option<usize> {
+    let mut worst = None;
+    let mut worst_s = 0.0;
+    for (j, &inside) in in_set.iter().enumerate() {
+        if inside || rows.norm[j] == 0.0 {
+            continue;
+        }
+        let (s, tol) = rows.slack_tol(j, x);
+        if s < -tol && s / tol < worst_s {
+            worst_s = s / tol;
+            worst = Some(j);
+        }
+    }
+    worst
+}
+
+/// The answer in the QP's own variables and rows: `x = D y`, the multipliers of the unit rows
+/// scaled back by the rows' norms.
+fn unscaled(
+    mut x: Vec<f64>,
+    u: &[f64],
+    active: &[usize],
+    rows: &Rows,
+    scale: &[f64],
+    iterations: usize,
+) -> Solution {
+    for (xi, di) in x.iter_mut().zip(scale) {
         *xi *= di;
     }
-    let mut zout = vec![0.0; m];
+    let mut z = vec![0.0; rows.norm.len()];
     for (k, &j) in active.iter().enumerate() {
-        zout[j] = u[k].max(0.0) / rows.norm[j];
+        z[j] = u[k].max(0.0) / rows.norm[j];
     }
-    Ok(Solution {
-        x,
-        z: zout,
-        iterations,
-    })
+    Solution { x, z, iterations }
 }
 
 /// Primal active-set steps on `min ½ yᵀPy + qᵀy` s.t. the rows, from the feasible `x` with
