@@ -4,8 +4,12 @@
 //! depend on how rayon schedules them.
 use proptest::prelude::*;
 use proptest::test_runner::Config;
+use proptest::test_runner::RngSeed;
 use serde_json::Value;
 use slidegrasp::scenario::{Scenario, run, run_batch};
+
+/// The cases' seed: CI sees the same cases every run (set another to explore).
+const SEED: u64 = 0x51_1de;
 
 /// The report without its wall-clock fields.
 fn untimed(mut v: Value) -> Value {
@@ -33,7 +37,7 @@ fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 
 proptest! {
     // each case plans four times and runs MuJoCo three times on each pool (< 1 s)
-    #![proptest_config(Config { cases: 8, ..Config::default() })]
+    #![proptest_config(Config { cases: 8, rng_seed: RngSeed::Fixed(SEED), ..Config::default() })]
 
     /// The paper's repositioning regrasp for one iteration (plan, execute with a noisy
     /// measurement, fit μ), and a batch of two such trials from seeded random grasps.

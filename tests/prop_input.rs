@@ -6,10 +6,14 @@ use std::f64::consts::PI;
 
 use clap::Parser;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use proptest::test_runner::{Config, TestCaseError};
 use slidegrasp::Error;
 use slidegrasp::cli::{Cli, CliError, Command};
 use slidegrasp::scenario::Scenario;
+
+/// The cases' seed: CI sees the same cases every run (set another to explore).
+const SEED: u64 = 0x51_1de;
 
 /// A scalar key of the scenario schema, its section and a valid value.
 #[derive(Debug, Clone, Copy)]
@@ -228,7 +232,7 @@ fn document() -> impl Strategy<Value = (String, Option<Fault>)> {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 10_000, ..Config::default() })]
+    #![proptest_config(Config { cases: 10_000, rng_seed: RngSeed::Fixed(SEED), ..Config::default() })]
 
     /// A scenario file is accepted or refused, never a panic; a refusal is an invalid-input
     /// error naming a key of the schema, or, for a file that does not fit the schema, the
@@ -333,7 +337,7 @@ fn objective() -> impl Strategy<Value = Arg> {
 const PLAN_FIELDS: &[&str] = &["init", "goal", "mu", "margin", "rate"];
 
 proptest! {
-    #![proptest_config(Config { cases: 10_000, ..Config::default() })]
+    #![proptest_config(Config { cases: 10_000, rng_seed: RngSeed::Fixed(SEED), ..Config::default() })]
 
     /// `plan` with random values: clap refuses a malformed value naming its flag; a well
     /// formed command line gives a request, or a refusal naming the flag whose value is out

@@ -427,10 +427,7 @@ pub(crate) fn solve_limited(qp: &DenseQp, limit: usize) -> Result<Solution> {
             }
         }
 
-        loop {
-            let Some(p) = most_violated(&rows, &in_set, &x) else {
-                break;
-            };
+        while let Some(p) = most_violated(&rows, &in_set, &x) {
             let mut sp = rows.slack(p, &x);
             let mut up = 0.0;
             loop {
