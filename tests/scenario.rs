@@ -294,6 +294,19 @@ fn repeatability_batch_summarises_ten_seeded_trials() {
     assert_eq!(again.reports[3].final_error_mm, b.reports[3].final_error_mm);
 }
 
+/// Runs `slidegrasp scenario NAME --no-record` in `dir`, asserts that it exits 2, and returns
+/// its standard error.
+fn refused_in(dir: &std::path::Path, name: &str) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
+        .current_dir(dir)
+        .args(["scenario", name, "--no-record"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+    err
+}
+
 #[test]
 fn a_bare_scenario_name_is_looked_up_in_scenarios() {
     let dir = std::env::temp_dir().join(format!("slidegrasp-lookup-{}", std::process::id()));
@@ -306,13 +319,7 @@ fn a_bare_scenario_name_is_looked_up_in_scenarios() {
     )
     .unwrap();
     for name in ["looked-up.toml", "looked-up"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
-            .current_dir(&dir)
-            .args(["scenario", name, "--no-record"])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        let err = refused_in(&dir, name);
         assert!(
             err.contains("scenario: scenarios/looked-up.toml") && err.contains("bogus"),
             "{name}: {err}"
@@ -324,13 +331,7 @@ fn a_bare_scenario_name_is_looked_up_in_scenarios() {
         ("looked-up.toml", "invalid scenario"),
         ("missing.toml", "missing.toml"),
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_slidegrasp"))
-            .current_dir(&dir)
-            .args(["scenario", name, "--no-record"])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        let err = refused_in(&dir, name);
         assert!(!err.contains("scenarios/"), "{name}: {err}");
         assert!(err.contains(says), "{name}: {err}");
     }

@@ -2,7 +2,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::config::{ArmConfig, Elbow};
-use crate::dynamics::HandState;
+use crate::dynamics::{HandState, wrap_angle};
 use crate::error::{Error, Result, check};
 
 /// Joint positions, velocities and accelerations.
@@ -132,10 +132,7 @@ impl Planar3R {
         let q1 = wy.atan2(wx) - (l2 * s2).atan2(l1 + l2 * c2) - bt;
         let q3 = a3 - bt - q1 - q2;
         // Wrap q1 and q3 into (−π, π] so joint ranges read naturally.
-        let wrap = |a: f64| {
-            (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-        };
-        Ok(Vector3::new(wrap(q1), q2, wrap(q3)))
+        Ok(Vector3::new(wrap_angle(q1), q2, wrap_angle(q3)))
     }
 
     /// IK with `q₁` and `q₃` shifted by whole turns to lie nearest `q_ref` (continuity along a

@@ -8,6 +8,19 @@ pub fn T(theta: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
+/// An angle wrapped into [−π, π).
+pub fn wrap_angle(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// The distance between two grasps `r_fᴮ = [x, y, θ]`: `[mm, deg]`, the angle the shorter way.
+pub fn grasp_error(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 2] {
+    [
+        1e3 * (a.xy() - b.xy()).norm(),
+        wrap_angle(a.z - b.z).abs().to_degrees(),
+    ]
+}
+
 /// `dT/dθ`.
 fn t_prime(theta: f64) -> Matrix3<f64> {
     let (s, c) = theta.sin_cos();

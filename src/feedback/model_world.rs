@@ -8,7 +8,7 @@ use super::options::{ActuationKind, FeedbackMode, FeedbackOptions};
 use super::reference::SlideReference;
 use super::sensing::{ForceFinger, VisionSensor, world_relative};
 use crate::dynamics::{
-    GraspModel, HandState, ObjectState, forward_sliding, relative_twist, stuck_object,
+    GraspModel, HandState, ObjectState, forward_sliding, grasp_error, relative_twist, stuck_object,
 };
 use crate::error::Result;
 use crate::pinch::{PinchGrasp, PinchParams};
@@ -90,10 +90,6 @@ pub struct ModelRun {
     pub summary: Option<FeedbackSummary>,
 }
 
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
-
 /// Executes `plan` in a model world at `mu_true` with the feedback of `options` (sensing
 /// noise seeded by `seed`), steps of 0.1 ms, and a 0.1 s hold after the motion.
 pub fn run_model_world(
@@ -168,10 +164,7 @@ pub fn run_model_world(
     let goal = plan.request.r_goal;
     Ok(ModelRun {
         final_r_b: r,
-        error: [
-            1e3 * (r.xy() - goal.xy()).norm(),
-            wrap(r.z - goal.z).abs().to_degrees(),
-        ],
+        error: grasp_error(&r, &goal),
         summary: active.then(|| controller.summary()),
     })
 }

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::plan::{ForwardCheck, Sensitivity};
 use super::trajectory::Trajectory;
-use crate::dynamics::{HandState, HandTrajectory, IntegratorOptions, simulate};
+use crate::dynamics::{HandState, HandTrajectory, IntegratorOptions, grasp_error, simulate};
 use crate::error::Result;
 use crate::pinch::{PinchGrasp, PinchParams};
 
@@ -59,12 +59,11 @@ pub(super) fn forward_check(
     };
     let sim = simulate(&model, &hand, r_init, &opts)?;
     let r = sim.final_r_b;
-    let d = r - r_goal;
-    let dth = (d.z + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let [error_mm, error_deg] = grasp_error(&r, r_goal);
     Ok(ForwardCheck {
         final_r_b: [r.x, r.y, r.z],
-        error_mm: 1e3 * d.xy().norm(),
-        error_deg: dth.abs().to_degrees(),
+        error_mm,
+        error_deg,
     })
 }
 

@@ -23,7 +23,9 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::dynamics::{HandTrajectory, IntegratorOptions, SampledHand, simulate, sticking_wrench};
+use crate::dynamics::{
+    HandTrajectory, IntegratorOptions, SampledHand, simulate, sticking_wrench, wrap_angle,
+};
 use crate::error::{Result, check};
 use crate::pinch::{PinchGrasp, PinchParams};
 
@@ -49,10 +51,6 @@ pub struct MuEstimate {
     pub residual: [f64; 2],
     /// Forward simulations run.
     pub evaluations: usize,
-}
-
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 /// Estimates μ from the executed hand motion `hand`, the grasp `r0` measured before and `r_obs`
@@ -83,7 +81,7 @@ pub fn estimate_mu(
         Vector3::new(
             1e3 * (r.x - target.x),
             1e3 * (r.y - target.y),
-            wrap(r.z - target.z).to_degrees(),
+            wrap_angle(r.z - target.z).to_degrees(),
         )
     };
     let misfit = |e: &Vector3<f64>| [e.xy().norm(), e.z.abs()];

@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::config::{Estimator, FirstShot, GUARD_GAMMA, Scenario};
 use super::estimate::{MuEstimate, estimate_mu};
 use crate::arm::Planar3R;
+use crate::dynamics::grasp_error;
 use crate::error::{Error, Result};
 use crate::feedback::{FeedbackMode, FeedbackSummary, SlideReference};
 use crate::planning::{
@@ -145,19 +146,8 @@ pub trait LoopObserver {
 /// An observer that does nothing.
 impl LoopObserver for () {}
 
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
-
 fn deg(r: &Vector3<f64>) -> [f64; 3] {
     [r.x, r.y, r.z.to_degrees()]
-}
-
-fn error(r: &Vector3<f64>, goal: &Vector3<f64>) -> [f64; 2] {
-    [
-        1e3 * (r.xy() - goal.xy()).norm(),
-        wrap(r.z - goal.z).abs().to_degrees(),
-    ]
 }
 
 /// One iteration's plan and how it came about.
@@ -251,9 +241,9 @@ fn plan_iteration(
     let gamma_limit = guard_limit(s, &out.plan.request.r_goal);
     let low = mu * (1.0 - u);
     // a correction must also not leave the plate further from the goal than it is
-    let now = error(r, &s.goal);
+    let now = grasp_error(r, &s.goal);
     let passes = |e: &Excursion| {
-        let end = error(&Vector3::from(e.final_r_b), &s.goal);
+        let end = grasp_error(&Vector3::from(e.final_r_b), &s.goal);
         e.gamma_peak <= gamma_limit && (k == 1 || (end[0] <= now[0] && end[1] <= now[1]))
     };
     let exc = excursion(&out.plan, low);
@@ -448,7 +438,7 @@ pub fn run_warm(
             planned_final: deg(&p.request.r_goal),
             simulated_final: deg(&r_final),
             measured_final: deg(&r_seen),
-            error: error(&r_final, &s.goal),
+            error: grasp_error(&r_final, &s.goal),
             mu_estimate,
             mu_uncertainty: u_next,
             estimate,
@@ -469,7 +459,7 @@ pub fn run_warm(
         r_true = r_final;
         r_meas = r_seen;
     };
-    let e = error(&r_true, &s.goal);
+    let e = grasp_error(&r_true, &s.goal);
     Ok(ScenarioReport {
         name: s.name.clone(),
         mu_true: s.mu_true,
@@ -484,7 +474,7 @@ pub fn run_warm(
 /// The verdict that ends the loop before iteration `k` plans from the measured grasp
 /// `r_meas`, if any: success within tolerance, out of iterations, or the grasp lost.
 fn stop_before(s: &Scenario, r_meas: &Vector3<f64>, k: usize) -> Option<Verdict> {
-    let e = error(r_meas, &s.goal);
+    let e = grasp_error(r_meas, &s.goal);
     if e[0] <= s.tolerance_mm && e[1] <= s.tolerance_deg {
         return Some(Verdict::Success);
     }

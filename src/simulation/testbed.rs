@@ -11,6 +11,7 @@ use super::friction_map::PadFriction;
 use super::model::{PadModel, TestbedParams};
 use super::reference::JointReference;
 use crate::arm::Planar3R;
+use crate::dynamics::{grasp_error, wrap_angle};
 use crate::error::{Error, Result, check};
 use crate::feedback::{
     ActuationKind, FeedbackMode, FeedbackOptions, FeedbackSample, FeedbackSummary, ForceFinger,
@@ -449,17 +450,6 @@ pub struct ExecutionReport {
     pub samples: Vec<SimSample>,
 }
 
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
-
-fn grasp_error(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 2] {
-    [
-        1e3 * (a.xy() - b.xy()).norm(),
-        wrap(a.z - b.z).abs().to_degrees(),
-    ]
-}
-
 /// Places the plate at the reference's initial grasp, settles, tracks the joint reference at
 /// the control rate, holds, and measures.
 pub fn execute(
@@ -784,7 +774,7 @@ fn tracking(samples: &[SimSample], total: f64) -> ([f64; 3], [f64; 3]) {
         let d = [
             1e3 * (s.hand[0] - s.hand_planned[0]),
             1e3 * (s.hand[1] - s.hand_planned[1]),
-            wrap(s.hand[2] - s.hand_planned[2]).to_degrees(),
+            wrap_angle(s.hand[2] - s.hand_planned[2]).to_degrees(),
         ];
         for i in 0..3 {
             mean[i] += d[i].abs();
