@@ -40,7 +40,7 @@ const KEYS: &[(&str, &str, Kind)] = &[
     (
         "simulation",
         "pad_model",
-        Kind::Enum(&["soft-sphere", "patch"]),
+        Kind::Enum(&["sheared-sphere", "soft-sphere", "patch"]),
     ),
     ("simulation", "timestep", Kind::Float(0.001)),
     ("simulation", "kp", Kind::Float(2500.0)),

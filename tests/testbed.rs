@@ -82,6 +82,10 @@ fn static_grasp_normal_forces_and_no_creep() {
             "bottom pad {bottom} N vs {f2}"
         );
         let creep = 1e3 * (tb.relative_pose() - r0).xy().norm(); // mm over 1 s
+        eprintln!(
+            "at rest at {:?}: {top:.4} / {bottom:.4} N, creep {creep:.5} mm/s",
+            r_b.as_slice()
+        );
         assert!(creep < 0.05, "creep {creep} mm/s at {r_b}");
     }
 }
@@ -163,6 +167,11 @@ fn sliding_friction_matches_mu_true_in_every_direction() {
         let (t0, v0) = mid[0];
         let (t1, v1) = mid[mid.len() - 1];
         let mu_eff = (v0 - v1) / (t1 - t0) * params.pinch.m / sum_n;
+        eprintln!(
+            "sliding at {:.0}°: μ_eff / μ_true − 1 = {:+.2} %",
+            b.to_degrees(),
+            100.0 * (mu_eff / params.mu_true - 1.0)
+        );
         assert!(
             (mu_eff / params.mu_true - 1.0).abs() < 0.02,
             "direction {:.0}°: μ_eff = {mu_eff}",
@@ -196,10 +205,9 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     // μ_eff within 2 % of μ_true (the test above; measured −0.3…−1.3 % in pure translation),
     // and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity, from the
     // forward model). So the miss is at most that 2 %, and lies along ∂r/∂μ: a friction-like
-    // error. Measured on the current plan: 2.47 mm / 0.12° against bounds of 3.8 mm / 0.72°,
-    // i.e. as if μ were ~1.3 % *higher* for this mixed slide, not lower as in translation (at
-    // γ = 0 MuJoCo's mixed slips meet A(0) within 0.4°, see identify-ls; the pads do not
-    // shear with γ as A(γ) does).
+    // error. Measured on the current plan: 2.46 mm / 0.46° against bounds of 3.8 mm / 0.72°,
+    // i.e. as if μ were ~1.3 % *higher* for this mixed slide, not lower as in translation
+    // (the default pads meet A(γ) within 1° in every steady slip, see identify-ls).
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let d_xy = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let bound_mm = 1e3 * d_xy * 0.02 * req.params.mu;
@@ -270,9 +278,12 @@ fn bad_testbed_parameters_are_errors() {
 }
 
 #[test]
-fn simulated_pads_meet_the_soft_finger_limit_surface() {
-    use slidegrasp::simulation::{ProbeOptions, identify_limit_surface_with};
-    let params = TestbedParams::default();
+fn the_soft_sphere_pads_meet_the_soft_finger_limit_surface() {
+    use slidegrasp::simulation::{PadModel, ProbeOptions, identify_limit_surface_with};
+    let params = TestbedParams {
+        pad_model: PadModel::SoftSphere,
+        ..TestbedParams::default()
+    };
     // compared at the twist the plate realized, every steady slip of the soft-sphere pads at
     // γ = 0 meets A(0)'s wrench: measured 0.38° and 0.18 % worst (the servo leaves the
     // translation ~60 % short of its command, the rotation ~4 %; judged at the commanded
@@ -336,7 +347,11 @@ fn the_pressure_patch_shears_pad_2_as_the_numeric_limit_surface() {
         );
         assert!(creep < 0.05, "creep {creep} mm/s at {r_b}");
     }
-    let sphere = identify_limit_surface(&TestbedParams::default(), 0.02).unwrap();
+    let sphere = TestbedParams {
+        pad_model: PadModel::SoftSphere,
+        ..TestbedParams::default()
+    };
+    let sphere = identify_limit_surface(&sphere, 0.02).unwrap();
     let patch = identify_limit_surface(&params, 0.02).unwrap();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let dirs: Vec<f64> = patch
@@ -369,12 +384,10 @@ fn the_pressure_patch_shears_pad_2_as_the_numeric_limit_surface() {
 }
 
 #[test]
-fn the_sheared_sphere_meets_a_gamma_at_every_gamma() {
+fn the_default_pads_are_the_sheared_sphere_and_meet_a_gamma() {
     use slidegrasp::simulation::{PadModel, identify_limit_surface};
-    let params = TestbedParams {
-        pad_model: PadModel::ShearedSphere,
-        ..TestbedParams::default()
-    };
+    let params = TestbedParams::default();
+    assert_eq!(params.pad_model, PadModel::ShearedSphere);
     let (f1, f2) = (params.pinch.f_n1().abs(), params.pinch.f_n2());
     let mut tb = Testbed::new(&params).unwrap();
     tb.place(&Vector3::from(Q), &Vector3::new(0.03, 0.0, 1.0));
@@ -387,9 +400,14 @@ fn the_sheared_sphere_meets_a_gamma_at_every_gamma() {
         "{top} {bottom} N, creep {creep} mm/s"
     );
     // pad 2's ellipsoid at its centre of pressure is A(γ): measured 0.42° mean, 0.86° and
-    // 0.39 % worst at γ = 0.02 m (the soft spheres at the pad centre: 4.51°, 7.25°, 6.5 %)
-    for gamma in [0.0, 0.02] {
+    // 0.39 % worst at γ = 0.02 m (the soft spheres at the pad centre: 4.51°, 7.25°, 6.5 %).
+    // Issue 26's targets: mean direction error ≤ 2° at γ = 0 and ≤ 5° at 0.02 m, radial
+    // ≤ 5 % at both; every probe is held to tighter bounds than those.
+    for (gamma, mean_target) in [(0.0, 2.0), (0.02, 5.0)] {
         let probes = identify_limit_surface(&params, gamma).unwrap();
+        let mean = probes.iter().map(|p| p.direction_error_deg).sum::<f64>() / probes.len() as f64;
+        eprintln!("default pads at γ = {gamma} m: {mean:.2}° mean");
+        assert!(mean <= mean_target, "γ {gamma}: {mean}° mean");
         for p in &probes {
             assert!(
                 p.direction_error_deg < 1.5 && p.radial_error.abs() < 0.01,

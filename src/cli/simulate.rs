@@ -21,7 +21,7 @@ pub struct SimulateArgs {
     #[arg(long = "mu-true", default_value_t = 0.16)]
     pub mu_true: f64,
     /// Pad contact model of the simulated world.
-    #[arg(long = "pad-model", value_enum, default_value_t = PadModel::SoftSphere)]
+    #[arg(long = "pad-model", value_enum, default_value_t = PadModel::default())]
     pub pad_model: PadModel,
     /// Vision noise on the measured grasp, σ in mm (0.5 is the paper's OptiTrack).
     #[arg(long = "vision-mm", default_value_t = 0.0)]
@@ -196,7 +196,7 @@ pub struct IdentifyArgs {
     #[arg(long = "mu-true", default_value_t = 0.16)]
     pub mu_true: f64,
     /// Pad contact model of the simulated world.
-    #[arg(long = "pad-model", value_enum, default_value_t = PadModel::SoftSphere)]
+    #[arg(long = "pad-model", value_enum, default_value_t = PadModel::default())]
     pub pad_model: PadModel,
     /// MuJoCo noslip iterations of the simulated world.
     #[arg(long, default_value_t = 5)]

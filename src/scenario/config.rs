@@ -24,7 +24,7 @@
 //! margin = 0.1
 //! rate = 500.0       # 500 Hz / k: every plan sample is a control tick (T1 falls on one)
 //! [simulation]
-//! pad_model = "soft-sphere"  # or "patch" (7 points per pad), "pressure-patch", "sheared-sphere" (docs/testbed.md)
+//! pad_model = "sheared-sphere"  # or "soft-sphere", "patch" (7 points per pad), "pressure-patch" (docs/testbed.md)
 //! timestep = 0.001
 //! kp = 2500.0
 //! kd = 100.0
@@ -189,7 +189,7 @@ struct SimulationSection {
 impl Default for SimulationSection {
     fn default() -> Self {
         Self {
-            pad_model: PadModel::SoftSphere,
+            pad_model: PadModel::default(),
             timestep: 0.001,
             kp: 2500.0,
             kd: 100.0,

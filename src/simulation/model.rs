@@ -22,11 +22,11 @@ use crate::pinch::MU_RANGE;
 use crate::pinch::PinchParams;
 
 /// How each pad touches the plate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum PadModel {
     /// One sphere of radius a, condim 4: the soft-finger ellipsoid (force μf_N, torsion
-    /// c a μ f_N) at one contact point. The default.
+    /// c a μ f_N) at one contact point, both at the pad centres: A(0) at every γ.
     SoftSphere,
     /// Seven spheres of radius a/4 (one at the centre, six on a ring at 7a/9, which gives the
     /// uniform disk's mean lever arm 2a/3), condim 3: torsion comes from the spread of the
@@ -42,7 +42,8 @@ pub enum PadModel {
     PressurePatch,
     /// The soft spheres of [`PadModel::SoftSphere`], the bottom one moved at every step to pad
     /// 2's centre of pressure (from the plate's moment balance at its current grasp): the
-    /// ellipsoid acting there is A(γ), the κ-shear of eq. 45-48 included.
+    /// ellipsoid acting there is A(γ), the κ-shear of eq. 45-48 included. The default.
+    #[default]
     ShearedSphere,
 }
 
@@ -132,7 +133,7 @@ impl Default for TestbedParams {
             mu_true: 0.16,
             arm: ArmConfig::default(),
             timestep: 0.001,
-            pad_model: PadModel::SoftSphere,
+            pad_model: PadModel::default(),
             solref_time: 0.002,
             plate_thickness: 0.003,
             noslip_iterations: 5,

@@ -96,7 +96,7 @@ pub const FACTORS: [Factor; 13] = [
     Factor {
         name: "pad_model",
         meaning: "the simulator's pad contact model",
-        domain: Domain::Choice(&["soft-sphere", "patch", "pressure-patch"]),
+        domain: Domain::Choice(&["sheared-sphere", "soft-sphere", "patch", "pressure-patch"]),
     },
     Factor {
         name: "timestep",
