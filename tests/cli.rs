@@ -565,7 +565,13 @@ fn model_and_identify_ls() {
             .unwrap()
             .contains("<key name=\"pinch_at_rest\"")
     );
+    // the default pads: pad 2's sphere at its centre of pressure, A(γ) within 1.5° and 1 %
     let v = json(&["identify-ls", "--json"]);
+    assert_eq!(v["pad_model"], "sheared-sphere", "{v}");
+    assert!(v["radial_error"]["max_abs"].as_f64().unwrap() < 0.01);
+    assert!(v["direction_error_deg"]["max_abs"].as_f64().unwrap() < 1.5);
+    // the spheres at the pad centres are A(0) itself at γ = 0
+    let v = json(&["identify-ls", "--pad-model", "soft-sphere", "--json"]);
     assert!(v["radial_error"]["max_abs"].as_f64().unwrap() < 0.01);
     assert!(v["direction_error_deg"]["max_abs"].as_f64().unwrap() < 0.5);
     // the sphere pads' ellipsoid (c = 0.63) against the integrated uniform disk (2a/3)
