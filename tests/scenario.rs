@@ -49,9 +49,9 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     // A plan at 0.16 in a 0.15 world misses by what the plan's own ∂r/∂μ predicts for the
     // friction error; after that each correction misses by the same error's share of its
     // smaller slide, plus MuJoCo's millimetre-level scatter — whether that ends within 1 mm
-    // in 3 iterations is not robust (measured: 12.17 -> 1.43 -> 3.39 mm, and with later SQP
-    // fixes 10.27 -> 0.59, 10.59 -> 0.63, 10.52 -> 0.64, 10.33 -> 0.09, 9.49 -> 0.48 and,
-    // with T₁ on a control tick, 10.73 -> 0.76 mm), so it is reported, not asserted.
+    // in 3 iterations is not robust (planner and testbed changes at round-off level have moved
+    // it between 9.49 -> 0.48 and 12.17 -> 1.43 -> 3.39 mm; measured 10.70 -> 0.65 mm), so it
+    // is reported, not asserted.
     let s = scenario("repos-none.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(
@@ -61,8 +61,8 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     );
     // the first miss: the plan's μ-sensitivity times MuJoCo's friction error (μ_eff within
     // 2 % of μ_true = 0.15, tests/testbed.rs), to first order; the response is curved (μ ∓ 5 %
-    // gives 10.4 / 8.6 mm against 9.5 mm linearized), hence ±20 %. Measured: 10.73 mm in
-    // 6.7 .. 18.5 mm (9.49 mm before T₁ was put on a control tick).
+    // gives 10.4 / 8.6 mm against 9.5 mm linearized), hence ±20 %. Measured: 10.70 mm in
+    // 6.7 .. 18.5 mm.
     let p = plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let per_mu_mm = 1e3 * d[0].hypot(d[1]);
@@ -79,8 +79,8 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
 
 #[test]
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
-    // Measured: 2.47 mm (0.12°), then 0.09 mm, with T₁ on a control tick; 3.39 mm (0.88°)
-    // with the same plan's T₁ 0.37 of a tick past one (tests/testbed.rs). MuJoCo's pads slide
+    // Measured: 2.46 mm (0.46°), then 0.08 mm, with T₁ on a control tick; 3.45 mm (1.16°)
+    // with the same plan's T₁ 0.3 of a tick past one (tests/testbed.rs). MuJoCo's pads slide
     // within 2 % of μ_true (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per
     // unit μ (its own forward-model sensitivity): 2 % of μ is 3.8 mm for this plan.
     let s = scenario("matched.toml");

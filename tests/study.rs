@@ -278,3 +278,16 @@ fn the_friction_map_stays_within_its_amplitude_and_averages_mu_true() {
         assert!((mean - 1.0).abs() < 0.1, "seed {seed}: mean {mean}");
     }
 }
+
+#[test]
+fn the_pad_model_factor_takes_every_pad_model() {
+    use clap::ValueEnum;
+    use slidegrasp::simulation::PadModel;
+    use slidegrasp::study::{Level, factor};
+    let f = factor("pad_model").unwrap();
+    for m in PadModel::value_variants() {
+        let name = m.to_possible_value().unwrap().get_name().to_string();
+        f.check(&Level::Name(name.clone()))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}

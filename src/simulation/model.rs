@@ -9,11 +9,12 @@
 //! a world-frame plate in a spinning grasp creeps outward). Parent–child collisions are enabled
 //! (`filterparent` off) so the hand's bottom pad touches its child plate.
 //!
-//! Pads: one sphere of radius a per pad, condim 4, elliptic cones,
-//! `friction = "μ c·a·μ 0"`, which reproduces the soft-finger ellipsoid of eq. 44 (force
-//! `μ f_N`, torsion `c a μ f_N`). The κ-shear of pad 2 (eq. 45-48) is *not* modelled: both pads
-//! act at their centres, an independent simplification of the plan's A(γ). The
-//! `pressure-patch` pads ([`PadModel::PressurePatch`]) model it through the plate's tilt.
+//! Pads (the default, [`PadModel::ShearedSphere`]): one sphere of radius a per pad, condim 4,
+//! elliptic cones, `friction = "μ c·a·μ 0"`, which reproduces the soft-finger ellipsoid of
+//! eq. 44 (force `μ f_N`, torsion `c a μ f_N`); the testbed moves pad 2's sphere to its centre
+//! of pressure every step, which gives it the κ-shear of eq. 45-48, so pad 2 is A(γ). The
+//! `pressure-patch` pads ([`PadModel::PressurePatch`]) follow the pressure distribution itself
+//! through the plate's tilt.
 use serde::{Deserialize, Serialize};
 
 use crate::arm::ArmConfig;
