@@ -1,5 +1,7 @@
 //! `slidegrasp study`, `study-merge` and `plot`.
+use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use clap::Args;
@@ -7,7 +9,7 @@ use clap::Args;
 use super::scenario::resolve_scenario;
 use super::{CliError, Report};
 use crate::error::Error;
-use crate::study::{Study, StudyOutput, merge, parse_shard, read_output, run_study};
+use crate::study::{Row, Study, StudyOutput, merge, parse_shard, read_output, stream_study};
 
 /// Arguments of `study`.
 #[derive(Debug, Args)]
@@ -80,6 +82,41 @@ fn fresh_dir(dir: &Path, force: bool) -> Result<(), CliError> {
     Ok(())
 }
 
+/// `DIR/rows.jsonl`: each row as its cell ends, one JSON object a line, flushed, so that a
+/// study or shard that is stopped keeps the cells it finished.
+struct RowLog {
+    path: PathBuf,
+    file: Mutex<std::fs::File>,
+}
+
+impl RowLog {
+    /// Creates `dir` (if needed) and an empty `dir/rows.jsonl`.
+    fn create(dir: &Path) -> Result<Self, CliError> {
+        let path = dir.join("rows.jsonl");
+        let file = std::fs::create_dir_all(dir)
+            .and_then(|()| std::fs::File::create(&path))
+            .map_err(|e| CliError::Input(format!("creating {}: {e}", path.display())))?;
+        Ok(Self {
+            path,
+            file: Mutex::new(file),
+        })
+    }
+
+    /// Appends `row` as one line.
+    fn append(&self, row: &Row) -> Result<(), Error> {
+        let line = serde_json::to_string(row).map_err(|e| Error::SolverFailed {
+            solver: "JSON",
+            status: e.to_string(),
+        })?;
+        let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        writeln!(file, "{line}").map_err(|e| Error::InvalidInput {
+            field: self.path.display().to_string(),
+            value: e.to_string(),
+            limit: "a writable file".into(),
+        })
+    }
+}
+
 /// Writes the output and its figures into `dir`; the report shows its table.
 fn finish(out: &StudyOutput, dir: &Path) -> Result<Report, CliError> {
     out.write(dir)?;
@@ -146,8 +183,9 @@ pub(super) fn run_study_cli(args: &StudyArgs) -> Result<Report, CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{name}-study")));
     fresh_dir(&dir, args.force)?;
+    let log = RowLog::create(&dir)?;
     let t0 = Instant::now();
-    let rows = run_study(&study, shard, !args.json)?;
+    let rows = stream_study(&study, shard, !args.json, &|r| log.append(r))?;
     let out = StudyOutput::new(&study, shard, rows, t0.elapsed().as_secs_f64());
     finish(&out, &dir)
 }

@@ -110,12 +110,17 @@ pub fn run_batch(scenario: &Scenario) -> Result<BatchReport> {
     report
 }
 
-/// [`run_batch`] counting its trials on `progress` (a bar shared with other batches: `study`).
-pub fn run_batch_with(
+/// Runs the batch's trials as [`run_batch`] does, folding each trial's report into an
+/// accumulator as the trial ends: `fold` adds a report, `merge` joins the accumulators of the
+/// parallel workers, left before right (so a `Vec` keeps trial order). Memory holds the
+/// reports of the running trials only, plus what the accumulators keep.
+pub fn fold_batch<A: Send>(
     scenario: &Scenario,
     progress: &indicatif::ProgressBar,
-) -> Result<BatchReport> {
-    let b = scenario.batch;
+    init: impl Fn() -> A + Sync + Send,
+    fold: impl Fn(A, ScenarioReport) -> A + Sync + Send,
+    merge: impl Fn(A, A) -> A + Sync + Send,
+) -> Result<A> {
     // Every trial's first plan starts warm from the nominal grasp's plan (their common
     // neighbour), if it has one. Trial 0 runs first; the others start each later iteration's
     // plan warm from trial 0's plan of that iteration (nearby grasps, similar misses).
@@ -131,17 +136,37 @@ pub fn run_batch_with(
         (Some(n), None) => starts.push(n),
         (None, _) => {}
     }
-    let mut reports = vec![trial0];
-    reports.extend(
-        (1..b.trials)
-            .into_par_iter()
-            .map(|i| {
-                let r = run_warm(&trial(scenario, i), &mut (), &starts);
-                progress.inc(1);
-                r
-            })
-            .collect::<Result<Vec<_>>>()?,
-    );
+    let first = fold(init(), trial0);
+    let rest = (1..scenario.batch.trials)
+        .into_par_iter()
+        .try_fold(&init, |acc, i| {
+            let r = run_warm(&trial(scenario, i), &mut (), &starts)?;
+            progress.inc(1);
+            Ok(fold(acc, r))
+        })
+        .try_reduce(&init, |a, b| Ok(merge(a, b)))?;
+    Ok(merge(first, rest))
+}
+
+/// [`run_batch`] counting its trials on `progress` (a bar shared with other batches: `study`).
+pub fn run_batch_with(
+    scenario: &Scenario,
+    progress: &indicatif::ProgressBar,
+) -> Result<BatchReport> {
+    let b = scenario.batch;
+    let reports = fold_batch(
+        scenario,
+        progress,
+        Vec::new,
+        |mut v, r| {
+            v.push(r);
+            v
+        },
+        |mut left, right| {
+            left.extend(right);
+            left
+        },
+    )?;
     let max_it = reports
         .iter()
         .map(|r| r.iterations.len())

@@ -12,7 +12,7 @@ mod runner;
 mod survey;
 mod world;
 
-pub use batch::{BatchReport, Spread, run_batch, run_batch_with};
+pub use batch::{BatchReport, Spread, fold_batch, run_batch, run_batch_with};
 pub use config::{BatchSettings, Estimator, FirstShot, GUARD_GAMMA, Scenario, SurveySettings};
 pub use estimate::{MuEstimate, estimate_mu};
 pub use runner::{

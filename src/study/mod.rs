@@ -24,7 +24,7 @@ mod run;
 
 pub use factor::{FACTORS, Factor, Level, factor};
 pub use output::{Budget, StudyOutput, merge, read_output};
-pub use run::{Row, run_study};
+pub use run::{Row, run_study, stream_study};
 
 use serde::Deserialize;
 

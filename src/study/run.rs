@@ -1,12 +1,12 @@
-//! Running a study's cells: each a `batch` of the study's trials ([`run_batch_with`]), cells
-//! in parallel; a cell's trial reports are reduced to its row and dropped, so memory does not
-//! grow with the number of trials.
+//! Running a study's cells: each a `batch` of the study's trials ([`fold_batch`]), cells in
+//! parallel; each trial's report is reduced into its cell's sample as the trial ends and
+//! dropped, and each cell's row is handed on (`on_row`) as the cell ends.
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{Cell, Level, Study};
 use crate::error::Result;
-use crate::scenario::{ScenarioReport, Spread, run_batch_with};
+use crate::scenario::{ScenarioReport, Spread, fold_batch};
 
 /// One factor at one level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,45 +67,117 @@ fn error_after(r: &ScenarioReport, k: usize) -> [f64; 2] {
     }
 }
 
-/// The row of one cell's trials.
-fn row(cell: &Cell, reports: &[ScenarioReport], success_rate: f64) -> Row {
-    let k_max = cell.scenario.max_iterations;
-    let spread = |v: Vec<f64>| Spread::of(&v);
-    let per_iteration = |i: usize| -> Vec<Spread> {
-        (1..=k_max)
-            .filter_map(|k| spread(reports.iter().map(|r| error_after(r, k)[i]).collect()))
-            .collect()
-    };
-    let all = || reports.iter().flat_map(|r| &r.iterations);
-    Row {
-        cell: cell.index,
-        factor: cell.factor.into(),
-        level: cell.level.clone(),
-        trials: reports.len(),
-        success_rate,
-        error_mm: per_iteration(0),
-        error_deg: per_iteration(1),
-        iterations: spread(reports.iter().map(|r| r.iterations.len() as f64).collect()),
-        plan_ms: spread(all().map(|it| it.plan_ms).collect()),
-        sim_ms: spread(all().map(|it| it.sim_ms).collect()),
-        failed: None,
+/// A cell's trials as they end: of each trial only the values whose quartiles its row
+/// reports (8 bytes each, about 2k + 3 per trial of up to k iterations), not its report.
+#[derive(Debug, Default)]
+struct Sample {
+    trials: usize,
+    successes: usize,
+    /// Per iteration k: the errors after it (mm, deg).
+    error: Vec<[Vec<f64>; 2]>,
+    iterations: Vec<f64>,
+    plan_ms: Vec<f64>,
+    sim_ms: Vec<f64>,
+}
+
+impl Sample {
+    /// Adds one trial of a loop of at most `k_max` iterations.
+    fn add(mut self, r: &ScenarioReport, k_max: usize) -> Self {
+        self.error.resize_with(k_max, Default::default);
+        for (k, e) in self.error.iter_mut().enumerate() {
+            let [mm, deg] = error_after(r, k + 1);
+            e[0].push(mm);
+            e[1].push(deg);
+        }
+        self.trials += 1;
+        self.successes += usize::from(r.success);
+        self.iterations.push(r.iterations.len() as f64);
+        self.plan_ms
+            .extend(r.iterations.iter().map(|it| it.plan_ms));
+        self.sim_ms.extend(r.iterations.iter().map(|it| it.sim_ms));
+        self
+    }
+
+    /// Both samples' values.
+    fn merge(mut self, other: Self) -> Self {
+        if self.error.len() < other.error.len() {
+            self.error.resize_with(other.error.len(), Default::default);
+        }
+        for (e, o) in self.error.iter_mut().zip(other.error) {
+            let [mm, deg] = o;
+            e[0].extend(mm);
+            e[1].extend(deg);
+        }
+        self.trials += other.trials;
+        self.successes += other.successes;
+        self.iterations.extend(other.iterations);
+        self.plan_ms.extend(other.plan_ms);
+        self.sim_ms.extend(other.sim_ms);
+        self
+    }
+
+    /// The cell's row (quartiles do not depend on the order the trials ended in).
+    fn row(&self, cell: &Cell) -> Row {
+        let per_iteration = |i: usize| -> Vec<Spread> {
+            self.error
+                .iter()
+                .filter_map(|e| Spread::of(&e[i]))
+                .collect()
+        };
+        Row {
+            cell: cell.index,
+            factor: cell.factor.into(),
+            level: cell.level.clone(),
+            trials: self.trials,
+            success_rate: if self.trials == 0 {
+                0.0
+            } else {
+                self.successes as f64 / self.trials as f64
+            },
+            error_mm: per_iteration(0),
+            error_deg: per_iteration(1),
+            iterations: Spread::of(&self.iterations),
+            plan_ms: Spread::of(&self.plan_ms),
+            sim_ms: Spread::of(&self.sim_ms),
+            failed: None,
+        }
     }
 }
 
-/// Runs one cell; a failed computation (a solver, an unstable simulation) becomes the row's
-/// `failed`, so that one cell does not end the study.
+/// Runs one cell, each trial reduced into the cell's [`Sample`] as it ends; a failed
+/// computation (a solver, an unstable simulation) becomes the row's `failed`, so that one
+/// cell does not end the study.
 fn run_cell(cell: &Cell, progress: &indicatif::ProgressBar) -> Row {
-    match run_batch_with(&cell.scenario, progress) {
-        Ok(b) => row(cell, &b.reports, b.success_rate),
+    let k_max = cell.scenario.max_iterations;
+    let sample = fold_batch(
+        &cell.scenario,
+        progress,
+        Sample::default,
+        |s, r| s.add(&r, k_max),
+        Sample::merge,
+    );
+    match sample {
+        Ok(s) => s.row(cell),
         Err(e) => Row {
             failed: Some(e.to_string()),
-            ..row(cell, &[], 0.0)
+            ..Sample::default().row(cell)
         },
     }
 }
 
 /// Runs shard `k` of `n` (1-based; `(1, 1)` is the whole study): its rows in cell order.
 pub fn run_study(study: &Study, shard: (usize, usize), show_progress: bool) -> Result<Vec<Row>> {
+    stream_study(study, shard, show_progress, &|_| Ok(()))
+}
+
+/// [`run_study`] handing each row to `on_row` as its cell ends (in the order cells end), so
+/// that a shard writes its rows as it goes.
+pub fn stream_study(
+    study: &Study,
+    shard: (usize, usize),
+    show_progress: bool,
+    on_row: &(dyn Fn(&Row) -> Result<()> + Sync),
+) -> Result<Vec<Row>> {
     let (k, n) = shard;
     let cells: Vec<Cell> = study
         .cells()?
@@ -127,8 +199,12 @@ pub fn run_study(study: &Study, shard: (usize, usize), show_progress: bool) -> R
     progress.set_message(format!("study {} shard {k}/{n}", study.name));
     let rows = cells
         .par_iter()
-        .map(|c| run_cell(c, &progress))
-        .collect::<Vec<_>>();
+        .map(|c| {
+            let row = run_cell(c, &progress);
+            on_row(&row)?;
+            Ok(row)
+        })
+        .collect::<Result<Vec<_>>>();
     progress.finish_and_clear();
-    Ok(rows)
+    rows
 }
