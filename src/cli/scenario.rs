@@ -5,8 +5,9 @@ use clap::Args;
 use serde_json::json;
 
 use super::{CliError, Report};
+use crate::plot::RegraspRecorder;
 use crate::recording::RerunObserver;
-use crate::scenario::{Scenario, ScenarioReport, Verdict, run};
+use crate::scenario::{LoopObserver, Scenario, ScenarioReport, Verdict, run};
 
 /// Arguments of `scenario`.
 #[derive(Debug, Args)]
@@ -18,12 +19,17 @@ pub struct ScenarioArgs {
     /// Also write the report (per-iteration table, success, final errors) as JSON here.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Overwrite `--report` if it exists.
+    /// Overwrite `--report` if it exists, write into an existing `--plot` directory.
     #[arg(long)]
     pub force: bool,
     /// Print the report as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Draw the loop's figures into this directory (created; an existing one needs --force):
+    /// paths (Fig. 11-12), joints (Fig. 13), relative pose (Fig. 14/16), limit surfaces
+    /// (Fig. 22), PNG and SVG, as `plot SCENARIO.toml --out DIR` does.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Do not write the default recording (next to --report, else ./<scenario>.rrd).
     #[arg(long = "no-record")]
     pub no_record: bool,
@@ -123,6 +129,18 @@ pub(super) fn run_scenario(
     rerun_explicit: bool,
 ) -> Result<(Report, bool), CliError> {
     let scenario = load(&args.file, args.report.as_deref(), args.force)?;
+    if let Some(dir) = &args.plot {
+        super::study::fresh_dir(dir, args.force)?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Input(format!("invalid plot = {}: {e}", dir.display())))?;
+    }
+    let mut figures = RegraspRecorder::default();
+    let mut no_figures = ();
+    let plotting: &mut dyn LoopObserver = if args.plot.is_some() {
+        &mut figures
+    } else {
+        &mut no_figures
+    };
     let recording = if rerun_explicit {
         let (rec, guard) = args
             .rerun
@@ -144,17 +162,22 @@ pub(super) fn run_scenario(
     let (report, recorded) = match recording {
         Some((rec, _guard, path)) => {
             let mut observer = RerunObserver::new(rec, scenario.arm.clone(), scenario.pinch);
-            let report = run(&scenario, &mut observer)?;
+            let report = run(&scenario, &mut (&mut observer, &mut *plotting))?;
             observer
                 .stream()
                 .flush_blocking()
                 .map_err(|e| CliError::Failed(format!("rerun: {e}")))?;
             (report, path)
         }
-        None => (run(&scenario, &mut ())?, None),
+        None => (run(&scenario, plotting)?, None),
     };
     if let Some(p) = &recorded {
         eprintln!("recording: {}", p.display());
+    }
+    if let Some(dir) = &args.plot {
+        for f in crate::plot::scenario_figures(&figures, &scenario, dir)? {
+            eprintln!("figure: {}", f.display());
+        }
     }
     let json = save_json(&report, args.report.as_deref())?;
     let text = table(&scenario, &report);

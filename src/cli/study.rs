@@ -56,7 +56,8 @@ pub struct MergeArgs {
 pub struct PlotArgs {
     /// A study's study.json (or its directory): its figures; or a scenario file (.toml, a bare
     /// name looked up in ./scenarios/): run its loop and draw the regrasp's figures (paths
-    /// Fig. 11-12, joints against Table I Fig. 13, relative pose per iteration Fig. 14/16).
+    /// Fig. 11-12, joints against Table I Fig. 13, relative pose per iteration Fig. 14/16) and
+    /// the pads' limit surfaces (Fig. 22), as `scenario --plot` does.
     pub report: PathBuf,
     /// Where the figures go.
     #[arg(long)]
@@ -70,7 +71,7 @@ pub struct PlotArgs {
 }
 
 /// Refuses an existing `dir` unless `force`.
-fn fresh_dir(dir: &Path, force: bool) -> Result<(), CliError> {
+pub(super) fn fresh_dir(dir: &Path, force: bool) -> Result<(), CliError> {
     if dir.exists() && !force {
         return Err(Error::InvalidInput {
             field: "output directory".into(),
@@ -246,5 +247,5 @@ fn plot_scenario(file: &Path, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let scenario = crate::scenario::Scenario::from_toml(&text, &name)?;
     let mut rec = crate::plot::RegraspRecorder::default();
     crate::scenario::run(&scenario, &mut rec)?;
-    crate::plot::regrasp_figures(&rec, &scenario.arm, dir, &scenario.name)
+    crate::plot::scenario_figures(&rec, &scenario, dir)
 }

@@ -11,11 +11,13 @@
 //! so `f_N1 < 0`, `f_N2 > 0`, `f_g < 0`. Friction scales with the magnitudes `|f_N1|`, `f_N2`.
 //!
 //! [`numeric`] integrates the pad friction over the patch for every centre of rotation
-//! (eq. 39-43); [`approx`] is the sheared-ellipsoid approximation `A(γ)` (eq. 44-52).
+//! (eq. 39-43); [`approx`] is the sheared-ellipsoid approximation `A(γ)` (eq. 44-52);
+//! [`section`] cuts either through the planes of two wrench components (Fig. 22).
 
 pub mod approx;
 pub mod numeric;
 mod params;
+pub mod section;
 
 pub use approx::{PinchGrasp, kappa, limit_surface, limit_surface_local};
 pub use numeric::{Cor, cor_sweep, numeric_limit_surface, numeric_sliding_wrench};

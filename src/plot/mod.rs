@@ -1,5 +1,5 @@
 //! Figures (PNG and SVG) with plotters: a study's panels of median lines with quartile bars,
-//! and one loop's regrasp figures ([`regrasp_figures`]). Text is
+//! and one loop's figures ([`scenario_figures`]: the regrasp's and the limit surfaces'). Text is
 //! drawn with DejaVu Sans embedded in the binary (ab_glyph), so no system font library is
 //! needed; PNG is encoded by the `png` crate from plotters' RGB buffer.
 use std::path::{Path, PathBuf};
@@ -13,7 +13,10 @@ use crate::error::{Error, Result};
 use crate::scenario::Spread;
 use crate::study::StudyOutput;
 
+mod limit_surface;
+mod lines;
 mod regrasp;
+pub use limit_surface::limit_surface_figure;
 pub use regrasp::{RegraspRecorder, regrasp_figures};
 
 /// One line: a median per x position with its quartiles.
@@ -195,7 +198,7 @@ fn draw_panel<DB: DrawingBackend>(
         )?;
     }
     if m > 1 {
-        legend(&mut chart)?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     }
     Ok(())
 }
@@ -203,12 +206,14 @@ fn draw_panel<DB: DrawingBackend>(
 /// A chart with numeric axes.
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// The series' legend, framed, over the chart.
+/// The series' legend, framed, over the chart at `at`.
 fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
+    at: SeriesLabelPosition,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     chart
         .configure_series_labels()
+        .position(at)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font((FONT, 11))
@@ -288,6 +293,19 @@ pub fn iteration_figure(out: &StudyOutput) -> Figure {
         ),
         panels,
     }
+}
+
+/// Draws a loop's figures into `dir` from its recorded executions: the regrasp's
+/// ([`regrasp_figures`]: Fig. 11-14/16) and the scenario's limit surfaces
+/// ([`limit_surface_figure`]: Fig. 22); returns the files written.
+pub fn scenario_figures(
+    rec: &RegraspRecorder,
+    scenario: &crate::scenario::Scenario,
+    dir: &Path,
+) -> Result<Vec<PathBuf>> {
+    let mut files = regrasp_figures(rec, &scenario.arm, dir, &scenario.name)?;
+    files.extend(limit_surface_figure(scenario, dir)?);
+    Ok(files)
 }
 
 /// Draws a study's figures into `dir`: `ultimate_mm`, `ultimate_deg` and `iterations`, each

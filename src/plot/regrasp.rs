@@ -4,32 +4,14 @@
 //! simulated per iteration (Fig. 14/16).
 use std::path::{Path, PathBuf};
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Draw, FONT, legend, plot_err, save};
+use super::lines::{Curve, LinePanel, Stroke, save_lines};
 use crate::arm::ArmConfig;
 use crate::error::Result;
 use crate::planning::Plan;
 use crate::scenario::{IterationRecord, LoopObserver};
 use crate::simulation::{ExecutionReport, SimSample};
-
-/// One curve of a time-series panel.
-struct Curve {
-    name: String,
-    points: Vec<(f64, f64)>,
-    color: RGBAColor,
-    dashed: bool,
-}
-
-/// A panel of curves against a continuous x, with optional horizontal limit lines.
-struct LinePanel {
-    title: String,
-    x_desc: String,
-    y_desc: String,
-    curves: Vec<Curve>,
-    limits: Vec<f64>,
-}
 
 /// Collects each iteration's execution samples (the loop's observer).
 #[derive(Default)]
@@ -45,102 +27,6 @@ impl LoopObserver for RegraspRecorder {
         self.iterations
             .push((samples.collect(), [t1, t1 + plan.vars.t2]));
     }
-}
-
-fn draw_lines<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    p: &LinePanel,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let pts = || p.curves.iter().flat_map(|c| c.points.iter());
-    let (x0, x1) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-        (a.min(q.0), b.max(q.0))
-    });
-    let ys = pts().map(|q| q.1).chain(p.limits.iter().copied());
-    let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-        (a.min(y), b.max(y))
-    });
-    let pad = ((y1 - y0) * 0.08).max(1e-6);
-    let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FONT, 16))
-        .margin(8)
-        .x_label_area_size(34)
-        .y_label_area_size(52)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
-    chart
-        .configure_mesh()
-        .x_desc(&p.x_desc)
-        .y_desc(&p.y_desc)
-        .label_style((FONT, 12))
-        .light_line_style(WHITE)
-        .draw()?;
-    for &l in &p.limits {
-        chart.draw_series(DashedLineSeries::new(
-            [(x0, l), (x1, l)],
-            6,
-            4,
-            BLACK.mix(0.6).stroke_width(1),
-        ))?;
-    }
-    for c in &p.curves {
-        let style = c.color.stroke_width(2);
-        let color = c.color;
-        if c.dashed {
-            chart.draw_series(DashedLineSeries::new(c.points.clone(), 5, 4, style))?
-        } else {
-            chart.draw_series(LineSeries::new(c.points.clone(), style))?
-        }
-        .label(&c.name)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
-    }
-    legend(&mut chart)
-}
-
-/// Panels of curves in a grid under a title.
-struct LineFigure<'a> {
-    title: &'a str,
-    panels: &'a [LinePanel],
-    cols: usize,
-}
-
-impl Draw for LineFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        // a lone panel (the paths) gets room for its title and a readable path
-        if self.panels.len() <= 1 {
-            return (760, 560);
-        }
-        let rows = self.panels.len().div_ceil(self.cols);
-        (self.cols as u32 * 420, rows as u32 * 280 + 40)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        root.fill(&WHITE).map_err(plot_err)?;
-        let area = root.titled(self.title, (FONT, 20)).map_err(plot_err)?;
-        let rows = self.panels.len().div_ceil(self.cols).max(1);
-        for (a, p) in area.split_evenly((rows, self.cols)).iter().zip(self.panels) {
-            draw_lines(a, p).map_err(plot_err)?;
-        }
-        root.present().map_err(plot_err)
-    }
-}
-
-/// Draws `panels` in a grid of `cols` columns under `title` into `dir/stem.{png,svg}`.
-fn save_lines(
-    dir: &Path,
-    stem: &str,
-    title: &str,
-    panels: &[LinePanel],
-    cols: usize,
-) -> Result<[PathBuf; 2]> {
-    save(
-        &LineFigure {
-            title,
-            panels,
-            cols,
-        },
-        dir,
-        stem,
-    )
 }
 
 fn color(k: usize) -> RGBAColor {
@@ -163,6 +49,7 @@ fn relative_pose(rec: &RegraspRecorder, dir: &Path, name: &str) -> Result<[PathB
             x_desc: "t (s)".into(),
             y_desc: (*what).into(),
             limits: vec![],
+            legend_at: SeriesLabelPosition::MiddleRight,
             curves: rec
                 .iterations
                 .iter()
@@ -176,13 +63,13 @@ fn relative_pose(rec: &RegraspRecorder, dir: &Path, name: &str) -> Result<[PathB
                             name: format!("iteration {} planned", k + 1),
                             points: pts(&|x| x.r_b_planned[i]),
                             color: color(k),
-                            dashed: true,
+                            stroke: Stroke::Dashed,
                         },
                         Curve {
                             name: format!("iteration {} simulated", k + 1),
                             points: pts(&|x| x.r_b[i]),
                             color: color(k),
-                            dashed: false,
+                            stroke: Stroke::Solid,
                         },
                     ]
                 })
@@ -225,11 +112,12 @@ fn joints(rec: &RegraspRecorder, arm: &ArmConfig, dir: &Path, name: &str) -> Res
                 x_desc: "t (s)".into(),
                 y_desc: unit.into(),
                 limits: limits.to_vec(),
+                legend_at: SeriesLabelPosition::MiddleRight,
                 curves: vec![Curve {
                     name: format!("joint {} {what}", j + 1),
                     points,
                     color: color(j),
-                    dashed: false,
+                    stroke: Stroke::Solid,
                 }],
             });
         }
@@ -266,25 +154,25 @@ fn paths(rec: &RegraspRecorder, dir: &Path, name: &str) -> Result<[PathBuf; 2]> 
                 (1e3 * x.hand_planned[0], 1e3 * x.hand_planned[1])
             }),
             color: BLACK.to_rgba(),
-            dashed: true,
+            stroke: Stroke::Dashed,
         },
         Curve {
             name: "hand simulated".into(),
             points: part(0.0, end, &hand),
             color: color(0),
-            dashed: false,
+            stroke: Stroke::Solid,
         },
         Curve {
             name: "plate simulated".into(),
             points: part(0.0, end, &plate_sim),
             color: color(1),
-            dashed: false,
+            stroke: Stroke::Solid,
         },
         Curve {
             name: "plate while the plan slides".into(),
             points: part(*t1, *t2, &plate_sim),
             color: color(2),
-            dashed: false,
+            stroke: Stroke::Solid,
         },
     ];
     let panel = LinePanel {
@@ -292,6 +180,7 @@ fn paths(rec: &RegraspRecorder, dir: &Path, name: &str) -> Result<[PathBuf; 2]> 
         x_desc: "x (mm)".into(),
         y_desc: "y (mm)".into(),
         limits: vec![],
+        legend_at: SeriesLabelPosition::MiddleRight,
         curves,
     };
     let title = format!("{name}: hand and plate paths, iteration 1 (Fig. 11-12)");

@@ -146,6 +146,14 @@ pub trait LoopObserver {
 /// An observer that does nothing.
 impl LoopObserver for () {}
 
+/// Two observers, told in turn (a recording and the figures' samples, say).
+impl<A: LoopObserver + ?Sized, B: LoopObserver + ?Sized> LoopObserver for (&mut A, &mut B) {
+    fn iteration(&mut self, record: &IterationRecord, plan: &Plan, execution: &ExecutionReport) {
+        self.0.iteration(record, plan, execution);
+        self.1.iteration(record, plan, execution);
+    }
+}
+
 fn deg(r: &Vector3<f64>) -> [f64; 3] {
     [r.x, r.y, r.z.to_degrees()]
 }
