@@ -116,6 +116,14 @@ fn study_and_plot_write_the_rows_and_valid_figures() {
         assert!(r.error_mm[1].median <= r.error_mm[0].median + 1e-9, "{r:?}");
     }
     assert_eq!(v.budget.len(), 2);
+    // the rows as the cells ended, one JSON object a line: the same rows
+    let log = std::fs::read_to_string(out.join("rows.jsonl")).unwrap();
+    let mut logged: Vec<slidegrasp::study::Row> = log
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    logged.sort_by_key(|r| r.cell);
+    assert_eq!(logged, v.rows);
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 5);
@@ -139,8 +147,11 @@ fn study_and_plot_write_the_rows_and_valid_figures() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The figures of one loop: the regrasp's (Fig. 11-14/16) and the limit surfaces' (Fig. 22).
+const SCENARIO_FIGURES: [&str; 4] = ["paths", "joints", "relative_pose", "limit_surface"];
+
 #[test]
-fn plot_of_a_scenario_draws_its_regrasp_figures() {
+fn plot_and_scenario_plot_draw_a_loops_figures() {
     let dir = scratch("regrasp");
     let out = dir.join("figs");
     let (code, stdout, err) = run(&[
@@ -152,14 +163,53 @@ fn plot_of_a_scenario_draws_its_regrasp_figures() {
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    assert_eq!(v["files"].as_array().unwrap().len(), 6);
-    for stem in ["paths", "joints", "relative_pose"] {
-        check_png(&out.join(format!("{stem}.png")));
-        check_svg(&out.join(format!("{stem}.svg")));
+    assert_eq!(v["files"].as_array().unwrap().len(), 8);
+    let by_scenario = dir.join("scenario-figs");
+    let plot_dir = by_scenario.to_str().unwrap();
+    let args = [
+        "scenario",
+        "scenarios/repos.toml",
+        "--no-record",
+        "--plot",
+        plot_dir,
+    ];
+    let (code, _, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    for d in [&out, &by_scenario] {
+        for stem in SCENARIO_FIGURES {
+            check_png(&d.join(format!("{stem}.png")));
+            check_svg(&d.join(format!("{stem}.svg")));
+        }
     }
     let svg = std::fs::read_to_string(out.join("relative_pose.svg")).unwrap();
     // a planned and a simulated curve for each iteration run
     assert!(svg.contains("iteration 1 planned") && svg.contains("iteration 1 simulated"));
+    // Fig. 22: pad 2 at the goal's (0), the initial grasp's and the largest pad distance,
+    // then both pads against the simulated ones, each in three planes
+    let svg = std::fs::read_to_string(out.join("limit_surface.svg")).unwrap();
+    for row in [
+        "pad 2, gamma 0.0 mm",
+        "pad 2, gamma 24.6 mm",
+        "both pads, gamma 24.6 mm",
+    ] {
+        for plane in ["m_z = 0", "f_y = 0", "f_x = 0"] {
+            assert!(svg.contains(&format!("{row}: {plane}")), "{row}: {plane}");
+        }
+    }
+    for source in [
+        "A(gamma), eq. 44-52",
+        "integrated, eq. 39-43",
+        "simulated soft-sphere",
+    ] {
+        assert!(svg.contains(source), "{source}");
+    }
+    // 48 integrated points per section (12 panels), and some simulated ones near the planes
+    let dots = svg.matches("<circle").count();
+    assert!(dots > 12 * 48, "{dots} dots");
+    // an existing directory is refused without --force, and written with it
+    refused(&args, &[plot_dir, "--force"]);
+    let (code, _, err) = run(&[&args[..], &["--force"]].concat());
+    assert_eq!(code, 0, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
