@@ -199,7 +199,7 @@ fn plot_and_scenario_plot_draw_a_loops_figures() {
     for source in [
         "A(gamma), eq. 44-52",
         "integrated, eq. 39-43",
-        "simulated soft-sphere",
+        "(identify-ls)",
     ] {
         assert!(svg.contains(source), "{source}");
     }
