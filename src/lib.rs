@@ -22,6 +22,7 @@
 
 pub mod arm;
 pub mod cli;
+pub mod dual;
 pub mod dynamics;
 pub mod error;
 pub mod feedback;

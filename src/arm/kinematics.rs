@@ -2,18 +2,19 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::config::{ArmConfig, Elbow};
+use crate::dual::{Real, clamp};
 use crate::dynamics::{HandState, wrap_angle};
 use crate::error::{Error, Result, check};
 
 /// Joint positions, velocities and accelerations.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointState {
+pub struct JointState<T = f64> {
     /// `q` (rad).
-    pub q: Vector3<f64>,
+    pub q: Vector3<T>,
     /// `q̇` (rad/s).
-    pub qd: Vector3<f64>,
+    pub qd: Vector3<T>,
     /// `q̈` (rad/s²).
-    pub qdd: Vector3<f64>,
+    pub qdd: Vector3<T>,
 }
 
 /// The arm with a validated configuration.
@@ -81,13 +82,13 @@ impl Planar3R {
 
     /// Wrist point (joint 6) distance from the base for hand pose `x`: the IK reaches it iff
     /// `|l₁ − l₂| ≤ d ≤ l₁ + l₂`.
-    pub fn wrist_distance(&self, x: &Vector3<f64>) -> f64 {
+    pub fn wrist_distance<T: Real>(&self, x: &Vector3<T>) -> T {
         let [_, _, l3] = self.cfg.links;
         let [bx, by, _] = self.cfg.base;
         let a3 = x.z - self.cfg.tool_angle;
-        let wx = x.x - l3 * a3.cos() - bx;
-        let wy = x.y - l3 * a3.sin() - by;
-        wx.hypot(wy)
+        let wx = x.x - a3.cos() * l3 - bx;
+        let wy = x.y - a3.sin() * l3 - by;
+        (wx * wx + wy * wy).sqrt()
     }
 
     /// Analytic IK on the configured elbow branch. Errors when the wrist is out of reach or
@@ -152,24 +153,24 @@ impl Planar3R {
     /// and the 2R chain `ẇ = l₁ȧ₁u⊥(a₁) + l₂ȧ₂u⊥(a₂)` gives `ȧ₁ = ẇ·u(a₂) / (l₁ sin q₂)` and
     /// `ȧ₂ = −ẇ·u(a₁) / (l₂ sin q₂)`; the same with `ẅ + l₁ȧ₁²u(a₁) + l₂ȧ₂²u(a₂)` gives the
     /// accelerations. `None` where `sin q₂ = 0` (singular).
-    fn rates(
+    fn rates<T: Real>(
         &self,
-        links: &[Vector2<f64>; 3],
-        sin_q2: f64,
-        hand: &HandState,
-    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        if sin_q2 == 0.0 || !sin_q2.is_finite() {
+        links: &[Vector2<T>; 3],
+        sin_q2: T,
+        hand: &HandState<T>,
+    ) -> Option<(Vector3<T>, Vector3<T>)> {
+        if sin_q2.re() == 0.0 || !sin_q2.re().is_finite() {
             return None;
         }
         let [l1, l2, l3] = self.cfg.links;
         let [u1, u2, u3] = links;
         let u3_perp = Vector2::new(-u3.y, u3.x);
         let (w3, dw3) = (hand.qd.z, hand.qdd.z);
-        let wd = hand.qd.xy() - l3 * w3 * u3_perp;
-        let wdd = hand.qdd.xy() - l3 * (dw3 * u3_perp - w3 * w3 * u3);
-        let solve = |v: Vector2<f64>| (v.dot(u2) / (l1 * sin_q2), -v.dot(u1) / (l2 * sin_q2));
+        let wd = hand.qd.xy() - u3_perp * (w3 * l3);
+        let wdd = hand.qdd.xy() - (u3_perp * dw3 - u3 * (w3 * w3)) * T::from(l3);
+        let solve = |v: Vector2<T>| (v.dot(u2) / (sin_q2 * l1), -v.dot(u1) / (sin_q2 * l2));
         let (w1, w2) = solve(wd);
-        let (dw1, dw2) = solve(wdd + l1 * w1 * w1 * u1 + l2 * w2 * w2 * u2);
+        let (dw1, dw2) = solve(wdd + u1 * (w1 * l1 * w1) + u2 * (w2 * l2 * w2));
         Some((
             Vector3::new(w1, w2 - w1, w3 - w2),
             Vector3::new(dw1, dw2 - dw1, dw3 - dw2),
@@ -206,32 +207,38 @@ impl Planar3R {
     /// Joint state for the planner's constraint functions: never fails. Out of reach, the
     /// elbow is clamped just short of singular, so the joint values stay finite and continuous
     /// while the reach constraint pushes the optimiser back.
-    pub(crate) fn joint_state_relaxed(&self, hand: &HandState, q_ref: &Vector3<f64>) -> JointState {
+    pub(crate) fn joint_state_relaxed<T: Real>(
+        &self,
+        hand: &HandState<T>,
+        q_ref: &Vector3<f64>,
+    ) -> JointState<T> {
         let [l1, l2, l3] = self.cfg.links;
         let [bx, by, bt] = self.cfg.base;
         let x = hand.q;
         let a3 = x.z - self.cfg.tool_angle;
         let (s3, c3) = a3.sin_cos();
-        let wx = x.x - l3 * c3 - bx;
-        let wy = x.y - l3 * s3 - by;
+        let wx = x.x - c3 * l3 - bx;
+        let wy = x.y - s3 * l3 - by;
         let c_max = (1.0 - (2.0 * self.cfg.singular_sin).powi(2)).sqrt();
         let d2 = wx * wx + wy * wy;
-        let c2 = ((d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-c_max, c_max);
+        let c2 = clamp((d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -c_max, c_max);
         let s2 = match self.cfg.elbow {
-            Elbow::Positive => (1.0 - c2 * c2).sqrt(),
-            Elbow::Negative => -(1.0 - c2 * c2).sqrt(),
+            Elbow::Positive => (-c2 * c2 + 1.0).sqrt(),
+            Elbow::Negative => -(-c2 * c2 + 1.0).sqrt(),
         };
         let q2 = s2.atan2(c2);
         // link 1's direction u(a₁), a₁ = atan2(w) − atan2(l₂s₂, l₁ + l₂c₂), from the wrist
         // vector and the elbow triangle without trigonometry; u(a₂) is u(a₁) turned by q₂
-        let (kx, ky) = (l1 + l2 * c2, l2 * s2);
+        let (kx, ky) = (c2 * l2 + l1, s2 * l2);
         let k = (d2 * (kx * kx + ky * ky)).sqrt();
         let u1 = Vector2::new(wx * kx + wy * ky, wy * kx - wx * ky) / k;
         let u2 = Vector2::new(u1.x * c2 - u1.y * s2, u1.y * c2 + u1.x * s2);
         let mut q1 = wy.atan2(wx) - ky.atan2(kx) - bt;
         let mut q3 = a3 - bt - q1 - q2;
-        q1 += ((q_ref.x - q1) / std::f64::consts::TAU).round() * std::f64::consts::TAU;
-        q3 += ((q_ref.z - q3) / std::f64::consts::TAU).round() * std::f64::consts::TAU;
+        // whole turns towards the reference (a constant shift)
+        let tau = std::f64::consts::TAU;
+        q1 += ((q_ref.x - q1.re()) / tau).round() * tau;
+        q3 += ((q_ref.z - q3.re()) / tau).round() * tau;
         let q = Vector3::new(q1, q2, q3);
         let (qd, qdd) = self
             .rates(&[u1, u2, Vector2::new(c3, s3)], s2, hand)

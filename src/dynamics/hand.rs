@@ -1,15 +1,16 @@
 //! Prescribed hand motions.
 use nalgebra::Vector3;
 
-/// Pose, twist and acceleration of the hand's contact centre `q_f = [x_f, y_f, θ_f]` (world).
+/// Pose, twist and acceleration of the hand's contact centre `q_f = [x_f, y_f, θ_f]` (world),
+/// in `f64` or in the planner's dual numbers ([`crate::dual`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HandState {
+pub struct HandState<T = f64> {
     /// `q_f` (m, m, rad).
-    pub q: Vector3<f64>,
+    pub q: Vector3<T>,
     /// `q̇_f`.
-    pub qd: Vector3<f64>,
+    pub qd: Vector3<T>,
     /// `q̈_f`.
-    pub qdd: Vector3<f64>,
+    pub qdd: Vector3<T>,
 }
 
 /// A hand motion that is smooth inside pieces separated by knots (the acceleration may jump

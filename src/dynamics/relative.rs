@@ -1,11 +1,14 @@
 //! Body-frame relative motion, eq. 18-20.
 use nalgebra::{Matrix3, Vector3};
 
+use crate::dual::Real;
+
 /// `T(θ)` of eq. 18: rotates the planar part of `r_fᴮ` into world axes, keeps the angle.
 #[allow(non_snake_case)]
-pub fn T(theta: f64) -> Matrix3<f64> {
+pub fn T<S: Real>(theta: S) -> Matrix3<S> {
     let (s, c) = theta.sin_cos();
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+    let (o, l) = (S::zero(), S::one());
+    Matrix3::new(c, -s, o, s, c, o, o, o, l)
 }
 
 /// An angle wrapped into [−π, π).
@@ -35,26 +38,26 @@ fn t_second(theta: f64) -> Matrix3<f64> {
 
 /// A relative configuration and its first two derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RelativeMotion {
+pub struct RelativeMotion<T = f64> {
     /// Position (`[x, y, θ]`).
-    pub r: Vector3<f64>,
+    pub r: Vector3<T>,
     /// Velocity.
-    pub rd: Vector3<f64>,
+    pub rd: Vector3<T>,
     /// Acceleration.
-    pub rdd: Vector3<f64>,
+    pub rdd: Vector3<T>,
 }
 
-impl RelativeMotion {
+impl<T: Real> RelativeMotion<T> {
     /// World-axes `r_f, ṙ_f, r̈_f` from body-frame `r_fᴮ, ṙ_fᴮ, r̈_fᴮ` for object angle θ with
     /// rate θ̇ and acceleration θ̈ (eq. 18-20).
-    pub fn to_world(&self, theta: f64, theta_d: f64, theta_dd: f64) -> RelativeMotion {
+    pub fn to_world(&self, theta: T, theta_d: T, theta_dd: T) -> RelativeMotion<T> {
         // `T r`, `Ṫ r + T ṙ` and `T̈ r + 2Ṫ ṙ + T r̈` written out: T, dT/dθ and d²T/dθ² turn
         // the planar part only (their third rows are `[0, 0, 1]`, 0, 0), and one sin/cos serves
         // all three; entry for entry the products of the matrix form, in its order
         let (s, c) = theta.sin_cos();
         let (r, rd, rdd) = (&self.r, &self.rd, &self.rdd);
         let turn =
-            |m: [f64; 4], v: &Vector3<f64>| [m[0] * v.x + m[1] * v.y, m[2] * v.x + m[3] * v.y];
+            |m: [T; 4], v: &Vector3<T>| [m[0] * v.x + m[1] * v.y, m[2] * v.x + m[3] * v.y];
         let t = [c, -s, s, c];
         let td = [-s * theta_d, -c * theta_d, c * theta_d, -s * theta_d];
         let w2 = theta_d * theta_d;
@@ -64,7 +67,7 @@ impl RelativeMotion {
             -s * w2 + c * theta_dd,
             -c * w2 + -s * theta_dd,
         ];
-        let td2 = td.map(|x| 2.0 * x);
+        let td2 = td.map(|x| x * 2.0);
         let (p, dp1, dp2) = (turn(t, r), turn(td, r), turn(t, rd));
         let (a1, a2, a3) = (turn(tdd, r), turn(td2, rd), turn(t, rdd));
         RelativeMotion {
@@ -74,6 +77,9 @@ impl RelativeMotion {
         }
     }
 
+}
+
+impl RelativeMotion {
     /// The inverse of [`RelativeMotion::to_world`]: body-frame motion from world-axes motion.
     pub fn to_body(&self, theta: f64, theta_d: f64, theta_dd: f64) -> RelativeMotion {
         let t_inv = T(theta).transpose();

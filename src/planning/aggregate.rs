@@ -1,15 +1,16 @@
 //! The Kreisselmeier–Steinhauser aggregation of a phase's constraint samples into a few
 //! smooth constraints, one per kind of limit and time segment.
+use crate::dual::Real;
 
 /// One phase's constraint samples grouped by kind (the order of pushes per sample), each group
 /// aggregated into one smooth constraint by the Kreisselmeier–Steinhauser function
 /// `KS(v) = max v + ln Σ exp(ρ(vₖ − max v)) / ρ ≥ max v` (conservative by at most ln N / ρ),
 /// accumulated in one pass (running max and rescaled sum, no sample storage).
 #[derive(Clone)]
-pub(super) struct Collector {
+pub(super) struct Collector<T = f64> {
     rho: f64,
     /// `segments × SLOTS` groups, segment-major.
-    groups: Vec<Group>,
+    groups: Vec<Group<T>>,
     /// Each group's worst sample described (only when asked for: they cost an allocation).
     labels: Option<Vec<String>>,
     base: usize,
@@ -17,15 +18,15 @@ pub(super) struct Collector {
 }
 
 #[derive(Clone, Copy)]
-struct Group {
-    worst: f64,
+struct Group<T> {
+    worst: T,
     /// `Σ exp(ρ(vₖ − worst))`.
-    sum: f64,
+    sum: T,
 }
 
 const SLOTS: usize = 24;
 
-impl Collector {
+impl<T: Real> Collector<T> {
     /// `segments` segments of every kind, aggregated with sharpness `rho`; `labels`: describe
     /// each group's worst sample.
     pub(super) fn new(rho: f64, segments: usize, labels: bool) -> Self {
@@ -33,8 +34,8 @@ impl Collector {
             rho,
             groups: vec![
                 Group {
-                    worst: f64::NEG_INFINITY,
-                    sum: 0.0,
+                    worst: T::from(f64::NEG_INFINITY),
+                    sum: T::zero(),
                 };
                 segments * SLOTS
             ],
@@ -51,26 +52,30 @@ impl Collector {
     }
 
     /// The sample's next value (kinds in a fixed order), with its description if asked for.
-    pub(super) fn push(&mut self, v: f64, label: impl FnOnce() -> String) {
+    pub(super) fn push(&mut self, v: T, label: impl FnOnce() -> String) {
         let k = self.base + self.slot;
         let g = &mut self.groups[k];
         self.slot += 1;
-        if v > g.worst {
-            g.sum = g.sum * (self.rho * (g.worst - v)).exp() + 1.0;
+        if v.re() > g.worst.re() {
+            g.sum = if g.sum.re() > 0.0 {
+                g.sum * ((g.worst - v) * self.rho).exp() + 1.0
+            } else {
+                T::one()
+            };
             g.worst = v;
             if let Some(labels) = &mut self.labels {
                 labels[k] = label();
             }
-        } else if self.rho * (v - g.worst) > -40.0 {
+        } else if self.rho * (v.re() - g.worst.re()) > -40.0 {
             // below that a term adds less than e⁻⁴⁰ to a sum ≥ 1
-            g.sum += (self.rho * (v - g.worst)).exp();
+            g.sum += ((v - g.worst) * self.rho).exp();
         }
     }
 
     /// Appends each group's `KS + shift` (groups that got samples, in order) to `values`, and
     /// its worst sample's description to `labels` if they were kept.
-    pub(super) fn aggregates(&self, shift: f64, values: &mut Vec<f64>, labels: &mut Vec<String>) {
-        for (k, g) in self.groups.iter().enumerate().filter(|(_, g)| g.sum > 0.0) {
+    pub(super) fn aggregates(&self, shift: f64, values: &mut Vec<T>, labels: &mut Vec<String>) {
+        for (k, g) in self.groups.iter().enumerate().filter(|(_, g)| g.sum.re() > 0.0) {
             values.push(g.worst + g.sum.ln() / self.rho + shift);
             if let Some(l) = &self.labels {
                 labels.push(l[k].clone());

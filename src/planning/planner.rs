@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, Vector3};
 use super::forward::{forward_check, sensitivity};
 use super::guess::{GuessSettings, candidates};
 use super::plan::{ForwardCheck, Plan, PlanSample, WarmStart};
-use super::problem::{Friction, Problem, bounds_and_scale};
+use super::problem::{Problem, bounds_and_scale, utilization};
 use super::request::{CoarseSearch, PlanRequest, PlannerOptions, validate};
 use super::slide::SlideProfile;
 use super::sqp::{self, Nlp, SqpOptions};
@@ -439,10 +439,10 @@ fn resample(
         let js = arm.joint_state(&pt.hand, q_ref.as_ref())?;
         q_ref = Some(js.q);
         let utilization = match problem.sticking_gls(phase) {
-            Some(gls) => Some(
-                Friction::Solve
-                    .utilization(gls, &problem.sticking_wrench_body(&pt.q_o, &pt.qdd_o))?,
-            ),
+            Some(gls) => Some(utilization(
+                gls,
+                &problem.sticking_wrench_body(&pt.q_o, &pt.qdd_o),
+            )?),
             None => None,
         };
         if let Some(u) = utilization {

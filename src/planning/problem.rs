@@ -1,41 +1,30 @@
 //! The planning problem as the SQP sees it (§VII-B): the objective and the sampled,
-//! aggregated constraints of the 15 design variables, and the surrogate whose difference
-//! quotients give the SQP its derivatives.
+//! aggregated constraints of the 15 design variables, evaluated in `f64` for values or in dual
+//! numbers ([`crate::dual`]) for their exact first derivatives.
 use nalgebra::{Matrix3, Vector3};
 
 use super::aggregate::{Collector, segment};
 use super::request::{Objective, PlanRequest};
 use super::slide::SlideProfile;
-use super::sqp::{self, Nlp};
+use super::sqp::{Derivatives, Nlp};
 use super::trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};
 use crate::arm::{JOINT_NAMES, Planar3R};
+use crate::dual::{self, Dual15, Real, c3, re3};
 use crate::dynamics::{GraspModel, T};
 use crate::error::{Error, Result};
 use crate::friction::GraspLimitSurface;
 use crate::pinch::PinchGrasp;
 
 /// What one phase contributes to an evaluation.
-#[derive(Clone)]
-struct PhaseEval {
-    constraints: Collector,
+struct PhaseEval<S> {
+    constraints: Collector<S>,
     /// `Σ (q̈ᵢ/q̈ᵢ,max)² Δt` over its samples.
-    effort: f64,
+    effort: S,
     /// Joint positions at its last sample (the next phase's branch reference).
     q_last: Vector3<f64>,
 }
 
 const PHASES: [Phase; 3] = [Phase::Stick1, Phase::Slide, Phase::Stick2];
-
-/// The design variables each phase's samples depend on (§VII-B): phase 1 on `q_o(0)`,
-/// `q_o(T₁)`, `q̇_o(T₁)`, `T₁`; the slide on `q_o(T₁)`, `q̇_o(T₁)`, `T₂`; phase 3 on those and
-/// `q_o(T_total)`, `T₃`.
-fn depends(phase: Phase, i: usize) -> bool {
-    match phase {
-        Phase::Stick1 => i <= 9,
-        Phase::Slide => (3..=8).contains(&i) || i == 10,
-        Phase::Stick2 => (3..=8).contains(&i) || i >= 10,
-    }
-}
 
 /// The planning problem of one request at one sampling density.
 pub(super) struct Problem<'a> {
@@ -49,49 +38,14 @@ pub(super) struct Problem<'a> {
     g: Vector3<f64>,
 }
 
-/// The friction utilization `s(w)` of one constraint sample, linearized:
-/// `s(w′) ≈ s + ∇s·(w′ − w)` (exact to first order, [`crate::friction::Utilization`]).
-pub(super) struct LinearUtilization {
-    w_body: Vector3<f64>,
-    s: f64,
-    gradient: Vector3<f64>,
-}
-
-/// How an evaluation gets the friction utilization of its sticking samples.
-pub(super) enum Friction<'a> {
-    /// Solve each (dual Newton, SOCP fallback).
-    Solve,
-    /// Solve each and keep its linearization.
-    Record(&'a mut Vec<LinearUtilization>),
-    /// Use the recorded linearizations, sample by sample (for difference quotients).
-    Linearized(&'a [LinearUtilization], usize),
-}
-
-impl Friction<'_> {
-    /// `s(w)` of the sample `w_body` (body frame).
-    pub(super) fn utilization(
-        &mut self,
-        gls: &GraspLimitSurface,
-        w_body: &Vector3<f64>,
-    ) -> Result<f64> {
-        match self {
-            Friction::Solve => Ok(gls.utilization(w_body)?.s),
-            Friction::Record(out) => {
-                let u = gls.utilization(w_body)?;
-                out.push(LinearUtilization {
-                    w_body: *w_body,
-                    s: u.s,
-                    gradient: u.gradient,
-                });
-                Ok(u.s)
-            }
-            Friction::Linearized(lin, k) => {
-                let l = &lin[*k];
-                *k += 1;
-                Ok(l.s + l.gradient.dot(&(w_body - l.w_body)))
-            }
-        }
-    }
+/// The friction utilization `s(w)` of a sticking sample (dual Newton, SOCP fallback), solved
+/// at the value of `w` and carried to first order, `s + ∇s·(w − w_value)`: the derivatives of
+/// the inner solve by the envelope theorem (∇s from its dual optimum,
+/// [`crate::friction::Utilization`]); in `f64` the value itself.
+pub(super) fn utilization<S: Real>(gls: &GraspLimitSurface, w_body: &Vector3<S>) -> Result<S> {
+    let w = re3(w_body);
+    let u = gls.utilization(&w)?;
+    Ok((w_body - c3::<S>(&w)).dot(&c3(&u.gradient)) + u.s)
 }
 
 impl<'a> Problem<'a> {
@@ -174,12 +128,12 @@ impl<'a> Problem<'a> {
     }
 
     /// The wrench sticking needs, `M q̈_o − g` (eq. 13), in the body frame (`T(θ)ᵀ`, eq. 18).
-    pub(super) fn sticking_wrench_body(
+    pub(super) fn sticking_wrench_body<S: Real>(
         &self,
-        q_o: &Vector3<f64>,
-        qdd_o: &Vector3<f64>,
-    ) -> Vector3<f64> {
-        T(q_o.z).transpose() * (self.m * qdd_o - self.g)
+        q_o: &Vector3<S>,
+        qdd_o: &Vector3<S>,
+    ) -> Vector3<S> {
+        T(q_o.z).transpose() * (self.m.map(S::from) * qdd_o - c3::<S>(&self.g))
     }
 
     /// The grasp limit surface a phase sticks with (none while sliding).
@@ -191,18 +145,19 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// [`Nlp::evaluate`] with each constraint's worst sample described (if `labels`).
-    pub(super) fn evaluate_labelled(
+    /// [`Nlp::evaluate`] (in `f64` or dual numbers) with each constraint's worst sample
+    /// described (if `labels`).
+    pub(super) fn evaluate_labelled<S: Real>(
         &self,
-        x: &[f64],
+        x: &[S],
         labels: bool,
-    ) -> Result<(f64, Vec<f64>, Vec<String>)> {
+    ) -> Result<(S, Vec<S>, Vec<String>)> {
         let vars = DesignVars::from_slice(x);
         let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
         let mut q_ref = None;
         let mut phases = Vec::with_capacity(3);
         for phase in PHASES {
-            let e = self.evaluate_phase(&traj, phase, q_ref, labels, &mut Friction::Solve)?;
+            let e = self.evaluate_phase(&traj, phase, q_ref, labels)?;
             q_ref = Some(e.q_last);
             phases.push(e);
         }
@@ -211,7 +166,11 @@ impl<'a> Problem<'a> {
 
     /// The samples of one phase with their effort weights Δt: both ends of the sticking
     /// phases and every `stride`-th slide node (so both sides of the jumps at T₁ and T₁+T₂).
-    fn phase_points(&self, traj: &Trajectory<'_>, phase: Phase) -> Vec<(TrajectoryPoint, f64)> {
+    fn phase_points<S: Real>(
+        &self,
+        traj: &Trajectory<'_, S>,
+        phase: Phase,
+    ) -> Vec<(TrajectoryPoint<S>, S)> {
         let vars = &traj.vars;
         let n = self.req.options.samples_per_phase.max(2);
         match phase {
@@ -241,14 +200,13 @@ impl<'a> Problem<'a> {
 
     /// One phase's constraint samples and effort; `q_ref` is the previous phase's last joint
     /// position (none for phase 1).
-    fn evaluate_phase(
+    fn evaluate_phase<S: Real>(
         &self,
-        traj: &Trajectory<'_>,
+        traj: &Trajectory<'_, S>,
         phase: Phase,
         q_ref: Option<Vector3<f64>>,
         labels: bool,
-        friction: &mut Friction<'_>,
-    ) -> Result<PhaseEval> {
+    ) -> Result<PhaseEval<S>> {
         let o = &self.req.options;
         let cfg = self.arm.config();
         let b = 1.0 - o.limit_backoff;
@@ -256,25 +214,26 @@ impl<'a> Problem<'a> {
         let points = self.phase_points(traj, phase);
         let mut col = Collector::new(o.aggregation, o.segments, labels);
         let len = points.len();
-        let mut effort = 0.0;
+        let mut effort = S::zero();
         let mut q_ref = q_ref.unwrap_or_else(|| {
-            self.arm
+            re3(&self
+                .arm
                 .joint_state_relaxed(&points[0].0.hand, &Vector3::zeros())
-                .q
+                .q)
         });
         for (k, (p, dt)) in points.iter().enumerate() {
             col.begin(segment(k, len, o.segments));
-            let t = p.t;
+            let t = p.t.re();
             let ph = p.phase.name();
             let d = self.arm.wrist_distance(&p.hand.q);
             col.push(d / (l1 + l2) - 0.995, || {
                 format!("reach at t = {t:.3} s ({ph}): wrist within 0.995 (l1 + l2)")
             });
-            col.push(((l1 - l2).abs() * 1.005 - d) / (l1 + l2), || {
+            col.push((-d + (l1 - l2).abs() * 1.005) / (l1 + l2), || {
                 format!("reach at t = {t:.3} s ({ph}): wrist beyond |l1 - l2|")
             });
             let js = self.arm.joint_state_relaxed(&p.hand, &q_ref);
-            q_ref = js.q;
+            q_ref = re3(&js.q);
             for (i, joint) in JOINT_NAMES.iter().enumerate() {
                 let range = cfg.q_max[i] - cfg.q_min[i];
                 let vr = js.qd[i] / (b * cfg.qd_max[i]);
@@ -283,7 +242,7 @@ impl<'a> Problem<'a> {
                 // ≤, ≥ (the message built only for a kept label)
                 let values = [
                     (js.q[i] - cfg.q_max[i]) / range,
-                    (cfg.q_min[i] - js.q[i]) / range,
+                    (-js.q[i] + cfg.q_min[i]) / range,
                     vr - 1.0,
                     -vr - 1.0,
                     ar - 1.0,
@@ -302,10 +261,10 @@ impl<'a> Problem<'a> {
                         format!("{joint} {what} at t = {t:.3} s ({ph}) {op} {bound} {unit}")
                     });
                 }
-                effort += (js.qdd[i] / cfg.qdd_max[i]).powi(2) * dt;
+                effort += (js.qdd[i] / cfg.qdd_max[i]).powi(2) * *dt;
             }
             if let Some(gls) = self.sticking_gls(p.phase) {
-                let s = friction.utilization(gls, &self.sticking_wrench_body(&p.q_o, &p.qdd_o))?;
+                let s = utilization(gls, &self.sticking_wrench_body(&p.q_o, &p.qdd_o))?;
                 col.push(s / (1.0 - o.margin) - 1.0, || {
                     format!(
                         "friction utilization at t = {t:.3} s ({ph}) <= 1 - margin = {}",
@@ -322,17 +281,21 @@ impl<'a> Problem<'a> {
     }
 
     /// The objective and the aggregated constraints (in phase order) of three phases.
-    fn combine(&self, vars: &DesignVars, phases: &[PhaseEval]) -> (f64, Vec<f64>, Vec<String>) {
+    fn combine<S: Real>(
+        &self,
+        vars: &DesignVars<S>,
+        phases: &[PhaseEval<S>],
+    ) -> (S, Vec<S>, Vec<String>) {
         let o = &self.req.options;
-        let effort: f64 = phases.iter().map(|p| p.effort).sum();
+        let effort: S = phases.iter().map(|p| p.effort).sum();
         let total = vars.t1 + vars.t2 + vars.t3;
-        let f = o.effort_weight * effort
+        let f = effort * o.effort_weight
             + match o.objective {
                 Objective::Time => total,
                 // to first order a friction error moves the final grasp ∝ T₂² (docs/planner.md);
                 // the sticking phases only break ties (a weight of 1/20 let them outweigh the
                 // slide: the translation's T₂ ended 0.093 s instead of 0.087 s)
-                Objective::Robust => vars.t2 + 0.002 * (vars.t1 + vars.t3),
+                Objective::Robust => vars.t2 + (vars.t1 + vars.t3) * 0.002,
             };
         let mut values = Vec::new();
         let mut labels = Vec::new();
@@ -353,53 +316,22 @@ impl Nlp for Problem<'_> {
         Ok((f, c))
     }
 
-    /// The evaluation with every friction utilization linearized at `x`, so the sticking tests
-    /// are solved once per Jacobian instead of once per difference quotient; and a point that
-    /// differs from `x` only in variables a phase does not depend on ([`depends`]) reuses that
-    /// phase's samples from `x`.
-    fn surrogate<'s>(&'s self, x: &[f64]) -> Result<Box<sqp::EvalFn<'s>>> {
-        let x0 = x.to_vec();
-        let vars = DesignVars::from_slice(x);
-        let traj = Trajectory::new(self.profile, &self.req.r_init, &self.req.r_goal, vars);
-        let mut lin: [Vec<LinearUtilization>; 3] = Default::default();
-        let mut base = Vec::with_capacity(3);
-        let mut q_ref = None;
-        for (phase, lin) in PHASES.into_iter().zip(lin.iter_mut()) {
-            let e = self.evaluate_phase(&traj, phase, q_ref, false, &mut Friction::Record(lin))?;
-            q_ref = Some(e.q_last);
-            base.push(e);
-        }
-        let base_slide = traj.slide_nodes().clone();
-        Ok(Box::new(move |x: &[f64]| {
-            let vars = DesignVars::from_slice(x);
-            let changed = |phase| (0..x.len()).any(|i| x[i] != x0[i] && depends(phase, i));
-            let (r_init, r_goal) = (&self.req.r_init, &self.req.r_goal);
-            // the slide is integrated again only if its own variables moved
-            let traj = if changed(Phase::Slide) {
-                Trajectory::new(self.profile, r_init, r_goal, vars)
-            } else {
-                Trajectory::with_slide(self.profile, r_init, r_goal, vars, base_slide.clone())
-            };
-            let mut phases = Vec::with_capacity(3);
-            let mut q_ref = None;
-            for (k, phase) in PHASES.into_iter().enumerate() {
-                let e = if changed(phase) {
-                    self.evaluate_phase(
-                        &traj,
-                        phase,
-                        q_ref,
-                        false,
-                        &mut Friction::Linearized(&lin[k], 0),
-                    )?
-                } else {
-                    base[k].clone()
-                };
-                q_ref = Some(e.q_last);
-                phases.push(e);
-            }
-            let (f, c, _) = self.combine(&vars, &phases);
-            Ok((f, c))
-        }))
+    /// One evaluation in dual numbers: the values and their exact derivatives along the 15
+    /// variables.
+    fn derivatives(&self, x: &[f64]) -> Option<Result<Derivatives>> {
+        Some(self.evaluate_dual(x))
+    }
+}
+
+impl Problem<'_> {
+    fn evaluate_dual(&self, x: &[f64]) -> Result<Derivatives> {
+        let (f, c, _) = self.evaluate_labelled::<Dual15>(&dual::seeded(x), false)?;
+        Ok(Derivatives {
+            f: f.re,
+            gradient: dual::gradient(&f).to_vec(),
+            c: c.iter().map(|v| v.re).collect(),
+            jacobian: c.iter().map(|v| dual::gradient(v).to_vec()).collect(),
+        })
     }
 }
 
@@ -423,15 +355,17 @@ pub(super) fn bounds_and_scale() -> ([f64; 15], [f64; 15], [f64; 15]) {
 
 #[cfg(test)]
 mod tests {
-    //! The surrogate the SQP differentiates agrees with the exact evaluation to first order in
-    //! every variable, whether a phase is recomputed or reused.
+    //! The dual-number derivatives equal central differences of the `f64` evaluation, at the
+    //! §IX-A plan and at random points around it, and their values the evaluation's.
+    use rand::{Rng, SeedableRng, rngs::StdRng};
+
     use super::*;
     use crate::planning::plan;
 
     #[test]
-    fn the_surrogate_matches_the_exact_evaluation_to_first_order() {
+    fn dual_derivatives_match_central_differences() {
         let req = PlanRequest::section_ix_a();
-        let x = plan(&req).unwrap().vars.to_vec();
+        let x_plan = plan(&req).unwrap().vars.to_vec();
         let model = PinchGrasp::new(req.params).unwrap();
         let profile = SlideProfile::new(
             &model,
@@ -442,40 +376,39 @@ mod tests {
         .unwrap();
         let arm = Planar3R::new(req.arm.clone()).unwrap();
         let problem = Problem::new(&req, &model, &profile, &arm).unwrap();
-        let near = problem.surrogate(&x).unwrap();
-        let (f0, c0) = problem.evaluate(&x).unwrap();
         let (_, _, scale) = bounds_and_scale();
-        for i in 0..x.len() {
-            // the error of the linearization shrinks like h², a wrong reuse like h
-            let mut errors = Vec::new();
-            for h in [1e-3, 1e-4] {
-                let mut xp = x.clone();
-                xp[i] += h * scale[i];
-                let (fe, ce) = problem.evaluate(&xp).unwrap();
-                let (fs, cs) = near(&xp).unwrap();
-                let e = ce
-                    .iter()
-                    .zip(&cs)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold((fe - fs).abs(), f64::max);
-                let moved = ce
-                    .iter()
-                    .zip(&c0)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold((fe - f0).abs(), f64::max);
-                errors.push((e, moved));
+        let mut rng = StdRng::seed_from_u64(22);
+        for point in 0..6 {
+            let mut x = x_plan.clone();
+            if point > 0 {
+                for (xi, si) in x.iter_mut().zip(&scale) {
+                    *xi += 0.05 * si * rng.random_range(-1.0..1.0);
+                }
             }
-            let (e3, m3) = errors[0];
-            let (e4, m4) = errors[1];
-            assert!(m3 > 0.0 && m4 > 0.0, "variable {i} moves nothing");
-            assert!(
-                e3 <= 0.05 * m3 && e4 <= 0.01 * m4,
-                "variable {i}: {errors:?}"
-            );
-            assert!(
-                e4 <= 0.02 * e3 + 1e-12,
-                "variable {i}: not second order: {errors:?}"
-            );
+            let d = problem.evaluate_dual(&x).unwrap();
+            let (f, c) = problem.evaluate(&x).unwrap();
+            assert_eq!(d.f, f, "point {point}: objective value");
+            assert_eq!(d.c, c, "point {point}: constraint values");
+            for i in 0..x.len() {
+                let h = 1e-6 * scale[i];
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[i] += h;
+                xm[i] -= h;
+                let (fp, cp) = problem.evaluate(&xp).unwrap();
+                let (fm, cm) = problem.evaluate(&xm).unwrap();
+                let central = |a: f64, b: f64| (a - b) / (2.0 * h);
+                // relative to the column's size in scaled units (what the SQP sees)
+                let col: Vec<(f64, f64)> = std::iter::once((d.gradient[i], central(fp, fm)))
+                    .chain((0..c.len()).map(|j| (d.jacobian[j][i], central(cp[j], cm[j]))))
+                    .collect();
+                let size = col.iter().map(|(e, _)| e.abs()).fold(0.0, f64::max) * scale[i];
+                for (j, (exact, fd)) in col.iter().enumerate() {
+                    assert!(
+                        (exact - fd).abs() * scale[i] <= 1e-5 * size.max(1e-3),
+                        "point {point}, variable {i}, row {j}: {exact} against {fd}"
+                    );
+                }
+            }
         }
     }
 }

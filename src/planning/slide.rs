@@ -12,12 +12,17 @@
 //! evaluated with the object at θ = 0 and rotated.
 use nalgebra::{Matrix2, Vector2, Vector3};
 
+use crate::dual::{Real, c3, clamp};
 use crate::dynamics::{GraspModel, RelativeMotion};
 use crate::error::{Error, Result};
 
 /// `σ(s) = 3s² − 2s³` and its first two derivatives.
-fn sigma(s: f64) -> (f64, f64, f64) {
-    (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s), 6.0 - 12.0 * s)
+fn sigma<T: Real>(s: T) -> (T, T, T) {
+    (
+        s * s * (s * -2.0 + 3.0),
+        s * 6.0 * (-s + 1.0),
+        s * -12.0 + 6.0,
+    )
 }
 
 /// Everything about the slide that does not depend on the design variables.
@@ -34,15 +39,15 @@ pub struct SlideProfile {
 
 /// The object's motion at the slide's grid nodes.
 #[derive(Debug, Clone)]
-pub struct SlideNodes {
+pub struct SlideNodes<T = f64> {
     /// Slide duration T₂ (s).
-    pub t2: f64,
+    pub t2: T,
     /// `q_o` at the nodes.
-    pub q: Vec<Vector3<f64>>,
+    pub q: Vec<Vector3<T>>,
     /// `q̇_o` at the nodes.
-    pub qd: Vec<Vector3<f64>>,
+    pub qd: Vec<Vector3<T>>,
     /// `q̈_o` at the nodes.
-    pub qdd: Vec<Vector3<f64>>,
+    pub qdd: Vec<Vector3<T>>,
 }
 
 impl SlideProfile {
@@ -93,29 +98,30 @@ impl SlideProfile {
     }
 
     /// The planned relative motion at phase fraction `s` of a slide lasting `t2`.
-    pub fn relative(&self, s: f64, t2: f64) -> RelativeMotion {
+    pub fn relative<T: Real>(&self, s: T, t2: T) -> RelativeMotion<T> {
         let (sg, sd, sdd) = sigma(s);
+        let delta = c3::<T>(&self.delta);
         RelativeMotion {
-            r: self.r_init + self.delta * sg,
-            rd: self.delta * (sd / t2),
-            rdd: self.delta * (sdd / (t2 * t2)),
+            r: c3::<T>(&self.r_init) + delta * sg,
+            rd: delta * (sd / t2),
+            rdd: delta * (sdd / (t2 * t2)),
         }
     }
 
-    fn accel(&self, k: usize, theta: f64) -> Vector3<f64> {
+    fn accel<T: Real>(&self, k: usize, theta: T) -> Vector3<T> {
         let f = self.f_body[k];
         let (s, c) = theta.sin_cos();
-        let fxy = Matrix2::new(c, -s, s, c) * Vector2::new(f.x, f.y);
+        let fxy = Matrix2::new(c, -s, s, c) * Vector2::new(T::from(f.x), T::from(f.y));
         Vector3::new(
             (fxy.x + self.gravity.x) / self.mass,
             (fxy.y + self.gravity.y) / self.mass,
-            (f.z + self.gravity.z) / self.inertia,
+            T::from((f.z + self.gravity.z) / self.inertia),
         )
     }
 
     /// Integrates eq. 16 over the slide from the object state `(q1, v1)` at T₁ (corrected
     /// trapezoid, fourth order in the grid step).
-    pub fn integrate(&self, q1: &Vector3<f64>, v1: &Vector3<f64>, t2: f64) -> SlideNodes {
+    pub fn integrate<T: Real>(&self, q1: &Vector3<T>, v1: &Vector3<T>, t2: T) -> SlideNodes<T> {
         let n = self.intervals();
         let h = t2 / n as f64;
         let mut q = Vec::with_capacity(n + 1);
@@ -133,13 +139,13 @@ impl SlideProfile {
         qdd.push(a);
         for k in 0..n {
             let (a0, a1) = (alpha(k), alpha(k + 1));
-            let w1 = w + 0.5 * h * (a0 + a1);
-            th += 0.5 * h * (w + w1) - h * h * (a1 - a0) / 12.0;
+            let w1 = w + h * (0.5 * (a0 + a1));
+            th += (w + w1) * h * 0.5 - h * h * (a1 - a0) / 12.0;
             w = w1;
             let a_next = self.accel(k + 1, th);
             let (ax0, ax1) = (Vector2::new(a.x, a.y), Vector2::new(a_next.x, a_next.y));
-            let v_next = v + (ax0 + ax1) * (0.5 * h);
-            p += (v + v_next) * (0.5 * h) - (ax1 - ax0) * (h * h / 12.0);
+            let v_next = v + (ax0 + ax1) * (h * 0.5);
+            p += (v + v_next) * (h * 0.5) - (ax1 - ax0) * (h * h / 12.0);
             v = v_next;
             a = a_next;
             q.push(Vector3::new(p.x, p.y, th));
@@ -150,27 +156,27 @@ impl SlideProfile {
     }
 }
 
-impl SlideNodes {
+impl<T: Real> SlideNodes<T> {
     /// Object state and acceleration at phase fraction `s ∈ [0, 1]` (cubic Hermite between
     /// nodes for the pose, its derivative for the twist, linear for the acceleration).
-    pub fn at(&self, s: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    pub fn at(&self, s: T) -> (Vector3<T>, Vector3<T>, Vector3<T>) {
         let n = self.q.len() - 1;
-        let x = (s.clamp(0.0, 1.0) * n as f64).min(n as f64);
-        let k = (x.floor() as usize).min(n - 1);
+        let x = clamp(clamp(s, 0.0, 1.0) * n as f64, 0.0, n as f64);
+        let k = (x.re().floor() as usize).min(n - 1);
         let u = x - k as f64;
         let h = self.t2 / n as f64;
         let (p0, p1, v0, v1) = (self.q[k], self.q[k + 1], self.qd[k] * h, self.qd[k + 1] * h);
         let (u2, u3) = (u * u, u * u * u);
-        let pos = p0 * (2.0 * u3 - 3.0 * u2 + 1.0)
-            + v0 * (u3 - 2.0 * u2 + u)
-            + p1 * (-2.0 * u3 + 3.0 * u2)
+        let pos = p0 * (u3 * 2.0 - u2 * 3.0 + 1.0)
+            + v0 * (u3 - u2 * 2.0 + u)
+            + p1 * (u3 * -2.0 + u2 * 3.0)
             + v1 * (u3 - u2);
-        let vel = (p0 * (6.0 * u2 - 6.0 * u)
-            + v0 * (3.0 * u2 - 4.0 * u + 1.0)
-            + p1 * (-6.0 * u2 + 6.0 * u)
-            + v1 * (3.0 * u2 - 2.0 * u))
+        let vel = (p0 * (u2 * 6.0 - u * 6.0)
+            + v0 * (u2 * 3.0 - u * 4.0 + 1.0)
+            + p1 * (u2 * -6.0 + u * 6.0)
+            + v1 * (u2 * 3.0 - u * 2.0))
             / h;
-        let acc = self.qdd[k] * (1.0 - u) + self.qdd[k + 1] * u;
+        let acc = self.qdd[k] * (-u + 1.0) + self.qdd[k + 1] * u;
         (pos, vel, acc)
     }
 }

@@ -2,8 +2,8 @@
 //! its QPs ([`super::qp`]).
 //!
 //! Problem: `min f(x)` s.t. `c(x) ≤ 0`, `lb ≤ x ≤ ub`, in scaled variables `z = x / scale`.
-//! Each iteration linearises (forward differences of [`Nlp::surrogate`], which may replace
-//! inner solves by their linearization), solves the elastic QP
+//! Each iteration linearises (the problem's exact derivatives, [`Nlp::derivatives`], or
+//! forward differences of [`Nlp::evaluate`] where it has none), solves the elastic QP
 //! `min gᵀp + ½pᵀBp + ρ Σ tⱼ` s.t. `cⱼ + Jⱼp ≤ tⱼ, t ≥ 0` within a box trust region
 //! (rows with `cⱼ` far from active are left out, and only rows violated at the current point
 //! get a slack: `p = 0, tⱼ = cⱼ` is then feasible, and the rows that hold stay hard), and
@@ -29,20 +29,29 @@ use rayon::prelude::*;
 use super::qp::DenseQp;
 use crate::error::{Error, Result};
 
-/// An evaluation `x ↦ (f(x), c(x))` in physical units.
-pub type EvalFn<'a> = dyn Fn(&[f64]) -> Result<(f64, Vec<f64>)> + Sync + 'a;
+/// The values and first derivatives of a problem at a point, in physical units.
+pub struct Derivatives {
+    /// `f(x)`.
+    pub f: f64,
+    /// `∇f(x)`.
+    pub gradient: Vec<f64>,
+    /// `c(x)`.
+    pub c: Vec<f64>,
+    /// `∂cⱼ/∂x`, row by row.
+    pub jacobian: Vec<Vec<f64>>,
+}
 
-/// A problem for [`solve`]. The difference quotients of a Jacobian are evaluated in parallel
-/// (rayon; inside a one-thread pool they run in order, with identical results).
+/// A problem for [`solve`]. Without exact derivatives the difference quotients of a Jacobian
+/// are evaluated in parallel (rayon; inside a one-thread pool they run in order, with
+/// identical results).
 pub trait Nlp: Sync {
     /// Objective and constraint values `c(x)` (feasible where every `cⱼ ≤ 0`).
     fn evaluate(&self, x: &[f64]) -> Result<(f64, Vec<f64>)>;
 
-    /// An evaluation for points near `x` that equals [`Nlp::evaluate`] at `x` and agrees with
-    /// it to first order (e.g. inner solves replaced by their linearization at `x`); the
-    /// difference quotients of the derivatives use it. Default: `evaluate` itself.
-    fn surrogate<'s>(&'s self, _x: &[f64]) -> Result<Box<EvalFn<'s>>> {
-        Ok(Box::new(move |x: &[f64]| self.evaluate(x)))
+    /// The exact first derivatives at `x`, if the problem has them. Default: none (the SQP
+    /// takes forward differences of [`Nlp::evaluate`]).
+    fn derivatives(&self, _x: &[f64]) -> Option<Result<Derivatives>> {
+        None
     }
 }
 
@@ -347,31 +356,37 @@ impl<'a> Scaled<'a> {
         z.component_mul(&self.sc).iter().copied().collect()
     }
 
-    /// `f` at `z`, counted, refusing non-finite values.
-    fn checked(&self, f: &EvalFn<'_>, z: &DVector<f64>) -> Result<(f64, DVector<f64>)> {
+    /// The evaluation at `z`, counted, refusing non-finite values.
+    fn eval(&self, z: &DVector<f64>) -> Result<(f64, DVector<f64>)> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
-        let (f, c) = f(&self.to_x(z))?;
+        let (f, c) = self.nlp.evaluate(&self.to_x(z))?;
         if !f.is_finite() || c.iter().any(|v| !v.is_finite()) {
-            return Err(Error::SolverFailed {
-                solver: "SQP",
-                status: "objective or constraint not finite".into(),
-            });
+            return Err(not_finite());
         }
         Ok((f, DVector::from_vec(c)))
     }
 
-    /// The exact evaluation at `z`.
-    fn eval(&self, z: &DVector<f64>) -> Result<(f64, DVector<f64>)> {
-        let exact = |x: &[f64]| self.nlp.evaluate(x);
-        self.checked(&exact, z)
+    /// Gradient and Jacobian at `p` in scaled variables: the problem's exact derivatives
+    /// (one evaluation) or forward differences (each difference quotient an evaluation).
+    fn derivs(&self, p: &Point) -> Result<(DVector<f64>, DMatrix<f64>)> {
+        let Some(d) = self.nlp.derivatives(&self.to_x(&p.z)) else {
+            return self.difference_quotients(p);
+        };
+        let d = d?;
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let n = p.z.len();
+        let g = DVector::from_fn(n, |i, _| d.gradient[i] * self.sc[i]);
+        let jac = DMatrix::from_fn(d.c.len(), n, |j, i| d.jacobian[j][i] * self.sc[i]);
+        if g.iter().chain(jac.iter()).any(|v| !v.is_finite()) {
+            return Err(not_finite());
+        }
+        Ok((g, jac))
     }
 
-    /// Gradient and Jacobian at `p`: forward differences of the problem's surrogate there
-    /// (each difference quotient counts as an evaluation).
-    fn derivs(&self, p: &Point) -> Result<(DVector<f64>, DMatrix<f64>)> {
+    /// Gradient and Jacobian at `p` by forward differences.
+    fn difference_quotients(&self, p: &Point) -> Result<(DVector<f64>, DMatrix<f64>)> {
         let n = p.z.len();
-        let near = self.nlp.surrogate(&self.to_x(&p.z))?;
-        let at = |z: &DVector<f64>| self.checked(&*near, z);
+        let at = |z: &DVector<f64>| self.eval(z);
         let columns = (0..n)
             .into_par_iter()
             .map(|i| -> Result<(f64, DVector<f64>)> {
@@ -399,6 +414,13 @@ impl<'a> Scaled<'a> {
             jac.set_column(i, &col);
         }
         Ok((g, jac))
+    }
+}
+
+fn not_finite() -> Error {
+    Error::SolverFailed {
+        solver: "SQP",
+        status: "objective or constraint not finite".into(),
     }
 }
 

@@ -4,26 +4,28 @@ use serde::Serialize;
 
 use super::cubic::Cubic;
 use super::slide::{SlideNodes, SlideProfile};
+use crate::dual::{Real, c3, clamp};
 use crate::dynamics::{HandState, HandTrajectory, RelativeMotion};
 
 /// The 15 design variables of §VII-B: `q_o(0)`, `q_o(T₁)`, `q̇_o(T₁)`, `T₁`, `T₂`,
 /// `q_o(T_total)`, `T₃`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct DesignVars {
+#[serde(bound = "T: Serialize + nalgebra::Scalar")]
+pub struct DesignVars<T = f64> {
     /// `q_o(0)` (m, m, rad).
-    pub q0: Vector3<f64>,
+    pub q0: Vector3<T>,
     /// `q_o(T₁)`.
-    pub q1: Vector3<f64>,
+    pub q1: Vector3<T>,
     /// `q̇_o(T₁)` (m/s, m/s, rad/s).
-    pub v1: Vector3<f64>,
+    pub v1: Vector3<T>,
     /// First sticking phase (s).
-    pub t1: f64,
+    pub t1: T,
     /// Sliding phase (s).
-    pub t2: f64,
+    pub t2: T,
     /// `q_o(T_total)`.
-    pub q_end: Vector3<f64>,
+    pub q_end: Vector3<T>,
     /// Second sticking phase (s).
-    pub t3: f64,
+    pub t3: T,
 }
 
 impl DesignVars {
@@ -42,9 +44,11 @@ impl DesignVars {
         v.push(self.t3);
         v
     }
+}
 
+impl<T: Real> DesignVars<T> {
     /// From the flat layout of [`DesignVars::to_vec`].
-    pub fn from_slice(x: &[f64]) -> Self {
+    pub fn from_slice(x: &[T]) -> Self {
         let v3 = |i: usize| Vector3::new(x[i], x[i + 1], x[i + 2]);
         Self {
             q0: v3(0),
@@ -83,31 +87,31 @@ impl Phase {
 
 /// One instant of the planned motion.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrajectoryPoint {
+pub struct TrajectoryPoint<T = f64> {
     /// Time (s).
-    pub t: f64,
+    pub t: T,
     /// Phase.
     pub phase: Phase,
     /// Object pose, twist and acceleration.
-    pub q_o: Vector3<f64>,
+    pub q_o: Vector3<T>,
     /// `q̇_o`.
-    pub qd_o: Vector3<f64>,
+    pub qd_o: Vector3<T>,
     /// `q̈_o`.
-    pub qdd_o: Vector3<f64>,
+    pub qdd_o: Vector3<T>,
     /// The hand (contact centre) state.
-    pub hand: HandState,
+    pub hand: HandState<T>,
     /// Planned body-frame grasp `r_fᴮ`.
-    pub r_b: Vector3<f64>,
+    pub r_b: Vector3<T>,
 }
 
-impl TrajectoryPoint {
+impl<T: Real> TrajectoryPoint<T> {
     /// The point whose object moves as `(q, q̇, q̈)` with the body-frame grasp `rel`: the hand is
     /// `q_f = q_o + T(θ) rᴮ` and its derivatives (eq. 18-20).
     fn new(
-        t: f64,
+        t: T,
         phase: Phase,
-        (q, qd, qdd): (Vector3<f64>, Vector3<f64>, Vector3<f64>),
-        rel: &RelativeMotion,
+        (q, qd, qdd): (Vector3<T>, Vector3<T>, Vector3<T>),
+        rel: &RelativeMotion<T>,
     ) -> Self {
         let w = rel.to_world(q.z, qd.z, qdd.z);
         Self {
@@ -128,25 +132,25 @@ impl TrajectoryPoint {
 
 /// The planned motion for one set of design variables.
 #[derive(Debug, Clone)]
-pub struct Trajectory<'a> {
+pub struct Trajectory<'a, T = f64> {
     /// The variables.
-    pub vars: DesignVars,
-    phase1: Cubic,
-    slide: SlideNodes,
-    phase3: Cubic,
+    pub vars: DesignVars<T>,
+    phase1: Cubic<T>,
+    slide: SlideNodes<T>,
+    phase3: Cubic<T>,
     r_init: Vector3<f64>,
     r_goal: Vector3<f64>,
     relative: &'a SlideProfile,
 }
 
-impl<'a> Trajectory<'a> {
+impl<'a, T: Real> Trajectory<'a, T> {
     /// Builds the three phases: cubic object motion sticking at `r_init`, the slide, and cubic
     /// object motion sticking at `r_goal` to rest.
     pub fn new(
         profile: &'a SlideProfile,
         r_init: &Vector3<f64>,
         r_goal: &Vector3<f64>,
-        vars: DesignVars,
+        vars: DesignVars<T>,
     ) -> Self {
         let slide = profile.integrate(&vars.q1, &vars.v1, vars.t2);
         Self::with_slide(profile, r_init, r_goal, vars, slide)
@@ -158,8 +162,8 @@ impl<'a> Trajectory<'a> {
         profile: &'a SlideProfile,
         r_init: &Vector3<f64>,
         r_goal: &Vector3<f64>,
-        vars: DesignVars,
-        slide: SlideNodes,
+        vars: DesignVars<T>,
+        slide: SlideNodes<T>,
     ) -> Self {
         let phase1 = Cubic::new(vars.q0, Vector3::zeros(), vars.q1, vars.v1, vars.t1);
         let n = slide.q.len() - 1;
@@ -182,66 +186,60 @@ impl<'a> Trajectory<'a> {
     }
 
     /// Phase boundaries `[0, T₁, T₁+T₂, T_total]`.
-    pub fn knot_times(&self) -> [f64; 4] {
+    pub fn knot_times(&self) -> [T; 4] {
         let v = &self.vars;
-        [0.0, v.t1, v.t1 + v.t2, v.t1 + v.t2 + v.t3]
+        [T::zero(), v.t1, v.t1 + v.t2, v.t1 + v.t2 + v.t3]
     }
 
     /// Total duration (s).
-    pub fn total(&self) -> f64 {
+    pub fn total(&self) -> T {
         self.knot_times()[3]
     }
 
     /// The slide's object motion at its grid nodes.
-    pub fn slide_nodes(&self) -> &SlideNodes {
+    pub fn slide_nodes(&self) -> &SlideNodes<T> {
         &self.slide
     }
 
     /// The point at `t` on `phase` (one-sided at the phase boundaries).
-    pub fn point(&self, phase: Phase, t: f64) -> TrajectoryPoint {
+    pub fn point(&self, phase: Phase, t: T) -> TrajectoryPoint<T> {
         let [_, k1, k2, _] = self.knot_times();
+        let sticking = |r: &Vector3<f64>| RelativeMotion {
+            r: c3(r),
+            rd: Vector3::zeros(),
+            rdd: Vector3::zeros(),
+        };
         let ((q, qd, qdd), rel) = match phase {
-            Phase::Stick1 => (
-                self.phase1.eval(t),
-                RelativeMotion {
-                    r: self.r_init,
-                    rd: Vector3::zeros(),
-                    rdd: Vector3::zeros(),
-                },
-            ),
+            Phase::Stick1 => (self.phase1.eval(t), sticking(&self.r_init)),
             Phase::Slide => {
                 let s = (t - k1) / self.vars.t2;
                 (
                     self.slide.at(s),
-                    self.relative.relative(s.clamp(0.0, 1.0), self.vars.t2),
+                    self.relative.relative(clamp(s, 0.0, 1.0), self.vars.t2),
                 )
             }
-            Phase::Stick2 => (
-                self.phase3.eval(t - k2),
-                RelativeMotion {
-                    r: self.r_goal,
-                    rd: Vector3::zeros(),
-                    rdd: Vector3::zeros(),
-                },
-            ),
+            Phase::Stick2 => (self.phase3.eval(t - k2), sticking(&self.r_goal)),
         };
         TrajectoryPoint::new(t, phase, (q, qd, qdd), &rel)
     }
 
     /// The point at slide grid node k (exact, no interpolation).
-    pub fn slide_node(&self, k: usize) -> TrajectoryPoint {
+    pub fn slide_node(&self, k: usize) -> TrajectoryPoint<T> {
         let n = self.slide.q.len() - 1;
         let s = k as f64 / n as f64;
         let (q, qd, qdd) = (self.slide.q[k], self.slide.qd[k], self.slide.qdd[k]);
-        let rel = self.relative.relative(s, self.vars.t2);
+        let rel = self.relative.relative(T::from(s), self.vars.t2);
         TrajectoryPoint::new(
-            self.vars.t1 + s * self.vars.t2,
+            self.vars.t1 + self.vars.t2 * s,
             Phase::Slide,
             (q, qd, qdd),
             &rel,
         )
     }
 
+}
+
+impl Trajectory<'_> {
     /// Phase containing `t` (the later phase at a boundary).
     pub fn phase_at(&self, t: f64) -> Phase {
         let [_, k1, k2, _] = self.knot_times();
