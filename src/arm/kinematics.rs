@@ -295,7 +295,7 @@ mod tests {
                 assert!((relaxed.qdd - js.qdd).norm() < 1e-7, "{k}: {}", relaxed.qdd);
             }
             // out of reach the elbow is clamped short of singular: finite rates
-            let far = HandState {
+            let far: HandState = HandState {
                 q: Vector3::new(1.5, 0.0, 0.0),
                 qd: Vector3::new(0.1, 0.2, 1.0),
                 qdd: Vector3::new(1.0, -1.0, 5.0),

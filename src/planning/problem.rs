@@ -387,8 +387,12 @@ mod tests {
             }
             let d = problem.evaluate_dual(&x).unwrap();
             let (f, c) = problem.evaluate(&x).unwrap();
-            assert_eq!(d.f, f, "point {point}: objective value");
-            assert_eq!(d.c, c, "point {point}: constraint values");
+            // the same arithmetic up to the rounding of num-dual's real parts
+            let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+            assert!(same(d.f, f), "point {point}: objective {} against {f}", d.f);
+            for (j, (a, b)) in d.c.iter().zip(&c).enumerate() {
+                assert!(same(*a, *b), "point {point}, row {j}: {a} against {b}");
+            }
             for i in 0..x.len() {
                 let h = 1e-6 * scale[i];
                 let (mut xp, mut xm) = (x.clone(), x.clone());
