@@ -174,14 +174,11 @@ fn a_warm_start_plans_a_neighbour_in_fewer_iterations_and_falls_back_when_it_fai
 
 #[test]
 fn a_plan_whose_refinement_broke_down_after_a_feasible_point_reports_it_stalled() {
-    // warm from §IX-A's plan, this 10 mm correction's refinement finds a feasible point, then
-    // collapses its trust region outside the constraints; the answer is that feasible point
-    // (measured: 68 + 43 iterations, T 0.159 s), labelled `stalled`, not `infeasible`
-    let warm = checked_plan(&request(REPOS.0, REPOS.1, 0.16)).warm_start();
-    let req = request([0.0044, 0.0094, 181.31], REPOS.1, 0.16);
-    let p = plan_warm(&req, &warm).unwrap();
+    // a 5 mm move of the survey (its case 36): the refinement finds a feasible point, then
+    // stops improving and ends by the stall test; the answer is that feasible point
+    // (measured: 44 + 78 iterations, T 0.152 s), labelled `stalled`, not `infeasible`
+    let p = plan(&request([0.0146, 0.0182, 175.9], [0.0186, 0.0212, 175.5], 0.16)).unwrap();
     assert_eq!(p.status, SqpStatus::Stalled);
-    // (not `checked`: a 10 mm correction misses by under 1 mm at ±5 % μ)
     assert!(p.max_joint_ratio.iter().all(|&r| r <= 1.0 + 1e-6));
     assert!(p.forward.error_mm < 0.1 && p.forward.error_deg < 0.1);
 }
