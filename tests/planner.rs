@@ -177,7 +177,12 @@ fn a_plan_whose_refinement_broke_down_after_a_feasible_point_reports_it_stalled(
     // a 5 mm move of the survey (its case 36): the refinement finds a feasible point, then
     // stops improving and ends by the stall test; the answer is that feasible point
     // (measured: 44 + 78 iterations, T 0.152 s), labelled `stalled`, not `infeasible`
-    let p = plan(&request([0.0146, 0.0182, 175.9], [0.0186, 0.0212, 175.5], 0.16)).unwrap();
+    let p = plan(&request(
+        [0.0146, 0.0182, 175.9],
+        [0.0186, 0.0212, 175.5],
+        0.16,
+    ))
+    .unwrap();
     assert_eq!(p.status, SqpStatus::Stalled);
     assert!(p.max_joint_ratio.iter().all(|&r| r <= 1.0 + 1e-6));
     assert!(p.forward.error_mm < 0.1 && p.forward.error_deg < 0.1);

@@ -56,8 +56,7 @@ impl<T: Real> RelativeMotion<T> {
         // all three; entry for entry the products of the matrix form, in its order
         let (s, c) = theta.sin_cos();
         let (r, rd, rdd) = (&self.r, &self.rd, &self.rdd);
-        let turn =
-            |m: [T; 4], v: &Vector3<T>| [m[0] * v.x + m[1] * v.y, m[2] * v.x + m[3] * v.y];
+        let turn = |m: [T; 4], v: &Vector3<T>| [m[0] * v.x + m[1] * v.y, m[2] * v.x + m[3] * v.y];
         let t = [c, -s, s, c];
         let td = [-s * theta_d, -c * theta_d, c * theta_d, -s * theta_d];
         let w2 = theta_d * theta_d;
@@ -76,7 +75,6 @@ impl<T: Real> RelativeMotion<T> {
             rdd: Vector3::new(a1[0] + a2[0] + a3[0], a1[1] + a2[1] + a3[1], rdd.z),
         }
     }
-
 }
 
 impl RelativeMotion {

@@ -75,7 +75,12 @@ impl<T: Real> Collector<T> {
     /// Appends each group's `KS + shift` (groups that got samples, in order) to `values`, and
     /// its worst sample's description to `labels` if they were kept.
     pub(super) fn aggregates(&self, shift: f64, values: &mut Vec<T>, labels: &mut Vec<String>) {
-        for (k, g) in self.groups.iter().enumerate().filter(|(_, g)| g.sum.re() > 0.0) {
+        for (k, g) in self
+            .groups
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.sum.re() > 0.0)
+        {
             values.push(g.worst + g.sum.ln() / self.rho + shift);
             if let Some(l) = &self.labels {
                 labels.push(l[k].clone());

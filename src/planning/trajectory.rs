@@ -236,7 +236,6 @@ impl<'a, T: Real> Trajectory<'a, T> {
             &rel,
         )
     }
-
 }
 
 impl Trajectory<'_> {
