@@ -54,11 +54,6 @@ pub fn re3<T: Real>(v: &Vector3<T>) -> Vector3<f64> {
     v.map(|x| x.re())
 }
 
-/// A constant in the scalar type.
-pub fn c<T: Real>(v: f64) -> T {
-    T::from(v)
-}
-
 /// A constant vector in the scalar type.
 pub fn c3<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
     v.map(T::from)

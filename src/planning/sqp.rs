@@ -64,7 +64,7 @@ pub struct SqpOptions {
     pub feasibility_tol: f64,
     /// Converged when a feasible step's ∞-norm (scaled) is below this.
     pub step_tol: f64,
-    /// Forward-difference step in scaled variables.
+    /// Forward-difference step in scaled variables (for problems without exact derivatives).
     pub fd_step: f64,
     /// Constraints with `cⱼ < −active_window` are left out of the QP (a step that violates
     /// one is caught by the merit test). On the planner, 0.15 instead of 0.3 takes the rows
