@@ -13,6 +13,7 @@ use slidegrasp::planning::sqp::SqpStatus;
 use slidegrasp::planning::{
     CoarseSearch, Phase, Plan, PlanRequest, PlannerOptions, plan, plan_warm,
 };
+use slidegrasp::simulation::JointReference;
 
 fn request(init: [f64; 3], goal: [f64; 3], mu: f64) -> PlanRequest {
     PlanRequest {
@@ -376,4 +377,50 @@ fn an_execution_that_re_sticks_mid_slide_integrates_and_is_continuous_in_mu() {
     let chord = finals[2] - finals[0];
     let bend = finals[1] - (finals[0] + finals[2]) * 0.5;
     assert!(bend.norm() <= 0.1 * chord.norm(), "{finals:?}");
+}
+
+/// Survey trial 0's regrasp (seed 23): at μ 0.16 and the guard's lower μ, its plans exceeded
+/// joint 1's 12 rad/s² between the SQP's constraint samples, on the 500 Hz output grid.
+const SURVEY_0: ([f64; 3], [f64; 3]) = (
+    [
+        -0.006_906_101_367_595_036,
+        0.014_777_083_500_966_882,
+        173.829_312_103_491_73,
+    ],
+    [
+        -0.024_717_045_353_228_76,
+        0.019_291_119_234_025_482,
+        176.870_683_326_388_64,
+    ],
+);
+
+#[test]
+fn plans_keep_table_i_on_the_output_grid_between_the_constraint_samples() {
+    // few constraint samples leave long gaps for the output grid to fall into
+    let sparse = |(init, goal): ([f64; 3], [f64; 3]), mu: f64| PlanRequest {
+        options: PlannerOptions {
+            samples_per_phase: 8,
+            coarse: None,
+            ..PlannerOptions::default()
+        },
+        ..request(init, goal, mu)
+    };
+    for req in [
+        request(SURVEY_0.0, SURVEY_0.1, 0.16),
+        request(SURVEY_0.0, SURVEY_0.1, 0.1408),
+        sparse(REPOS, 0.16),
+        sparse(MIXED, 0.16),
+    ] {
+        match plan(&req) {
+            Ok(p) => {
+                // the testbed's check of a reference: every sample within Table I (to 10⁻⁶)
+                JointReference::from_plan(&p)
+                    .check_motion(&req.arm)
+                    .unwrap();
+                assert!(p.max_joint_ratio.iter().all(|&r| r <= 1.0 + 1e-6));
+                assert_eq!(p.request, req, "the plan keeps the request as asked");
+            }
+            Err(e) => assert!(matches!(e, Error::Infeasible { .. }), "{e}"),
+        }
+    }
 }

@@ -31,7 +31,89 @@ pub fn plan_warm(req: &PlanRequest, warm: &WarmStart) -> Result<Plan> {
     plan_from(req, Some(warm))
 }
 
+/// Re-solves after a plan's output samples exceeded Table I's speeds or accelerations
+/// ([`plan_from`]).
+const GRID_RESOLVES: usize = 3;
+
+/// What the tightened limits keep below the output grid's worst sample: the re-solve lands
+/// within the true limit rather than on it.
+const GRID_MARGIN: f64 = 1e-3;
+
+/// [`solve`], checked on the output grid. The SQP keeps Table I's speeds and accelerations at
+/// its 40 samples per phase, and the plan's samples at the control rate fall between them: on
+/// random regrasps a few exceeded joint 1's 12 rad/s² by up to 0.02 rad/s², which the testbed
+/// (rightly) refuses. A plan whose samples exceed a limit is solved again, warm, with that
+/// joint's limit tightened by the excess (and [`GRID_MARGIN`]); after [`GRID_RESOLVES`] tries
+/// the verdict names the joint. The plan keeps the request as asked.
 fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
+    let mut tight = req.clone();
+    let mut p = solve(req, warm)?;
+    for _ in 0..GRID_RESOLVES {
+        let Some(excess) = grid_excess(&p, req) else {
+            return Ok(as_requested(p, req));
+        };
+        for i in 0..3 {
+            let [v, a] = excess[i];
+            if v > 1.0 {
+                tight.arm.qd_max[i] *= (1.0 - GRID_MARGIN) / v;
+            }
+            if a > 1.0 {
+                tight.arm.qdd_max[i] *= (1.0 - GRID_MARGIN) / a;
+            }
+        }
+        p = solve(&tight, Some(&p.warm_start()))?;
+    }
+    match grid_excess(&p, req) {
+        None => Ok(as_requested(p, req)),
+        Some(excess) => {
+            let (i, k, r) = (0..6)
+                .map(|j| (j / 2, j % 2, excess[j / 2][j % 2]))
+                .fold((0, 0, 0.0), |b, x| if x.2 > b.2 { x } else { b });
+            let what = ["speed", "acceleration"][k];
+            Err(Error::Infeasible {
+                binding: format!(
+                    "{} {what} on the {} Hz output grid (Table I)",
+                    crate::arm::JOINT_NAMES[i],
+                    req.options.rate
+                ),
+                violation: r - 1.0,
+            })
+        }
+    }
+}
+
+/// Per joint, the output samples' largest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max against `req`'s
+/// limits, if any exceeds 1 (beyond 10⁻⁶, the testbed's tolerance); `None` if all keep them.
+fn grid_excess(p: &Plan, req: &PlanRequest) -> Option<[[f64; 2]; 3]> {
+    let r = grid_ratios(p, req);
+    r.iter().flatten().any(|&x| x > 1.0 + 1e-6).then_some(r)
+}
+
+/// Per joint, the output samples' largest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max against `req`'s limits.
+fn grid_ratios(p: &Plan, req: &PlanRequest) -> [[f64; 2]; 3] {
+    let mut r = [[0.0f64; 2]; 3];
+    for s in &p.samples {
+        for (i, ri) in r.iter_mut().enumerate() {
+            ri[0] = ri[0].max(s.joints.qd[i].abs() / req.arm.qd_max[i]);
+            ri[1] = ri[1].max(s.joints.qdd[i].abs() / req.arm.qdd_max[i]);
+        }
+    }
+    r
+}
+
+/// `p` (solved under tightened limits) with the request as asked and its joint ratios
+/// against the limits asked.
+fn as_requested(mut p: Plan, req: &PlanRequest) -> Plan {
+    let r = grid_ratios(&p, req);
+    for k in 0..2 {
+        p.max_joint_ratio[k] = r.iter().map(|x| x[k]).fold(0.0, f64::max);
+    }
+    p.request = req.clone();
+    p
+}
+
+/// One solve of the request: the search, the dense samples, the forward check and sensitivity.
+fn solve(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
     let start = Instant::now();
     validate(req)?;
     let o = req.options;

@@ -332,12 +332,15 @@ const FIT_MODEL_MM: f64 = 3.0;
 /// land within 0.3-4.3 % of μ_true (the rest of the testbed's miss is absorbed into μ).
 const FIT_UNCERTAINTY_FLOOR: f64 = 0.03;
 
-/// The loop's μ and its relative uncertainty after an iteration with plan `p`: an estimate
-/// replaces μ, no estimate keeps it (not the guard's lowered μ the plan may have used). A
-/// trusted slip fit (not a no-slip bound) is as uncertain as [`FIT_MODEL_MM`] over the plan's
-/// final-grasp sensitivity to a relative μ change (a small correction moves little with μ and
-/// fixes it poorly), within [`FIT_UNCERTAINTY_FLOOR`] and the loop's uncertainty so far. With
-/// an uncertainty, μ stays within it of μ_plan.
+/// The loop's μ and its relative uncertainty after an iteration with plan `p`. A trusted slip
+/// fit (not a no-slip bound) is a measurement of μ as uncertain as [`FIT_MODEL_MM`] over the
+/// plan's final-grasp sensitivity to a relative μ change (a small correction moves little with
+/// μ and fixes it poorly), at least [`FIT_UNCERTAINTY_FLOOR`]; it is fused with the loop's μ
+/// and uncertainty so far by inverse variance (the first prior is μ_plan within the stated
+/// uncertainty), so a poorly informed fit on a small correction does not replace a well
+/// informed one. A fit that is not trusted, or no estimate, keeps the loop's μ (not the guard's
+/// lowered μ the plan may have used); a no-slip bound replaces it, and so does any trusted
+/// fit when the loop has no uncertainty. With an uncertainty, μ stays within it of μ_plan.
 fn update_mu(
     s: &Scenario,
     p: &Plan,
@@ -346,14 +349,20 @@ fn update_mu(
     (mu, u): (f64, f64),
 ) -> (f64, f64) {
     let (next, u_next) = match estimate {
-        Some(e) if e.trusted && e.lower_bound.is_none() && u > 0.0 => {
+        // a no-slip bound, or any trusted fit without an uncertainty, replaces μ
+        Some(e) if e.lower_bound.is_some() || (e.trusted && u == 0.0) => (mu_estimate, u),
+        Some(e) if e.trusted => {
             let d = p.sensitivity.d_r_final_d_mu.unwrap_or([0.0; 3]);
             let moves =
                 e.mu * (1e6 * (d[0] * d[0] + d[1] * d[1]) + d[2].to_degrees().powi(2)).sqrt();
-            let u_fit = FIT_MODEL_MM / moves.max(1e-9);
-            (mu_estimate, u_fit.clamp(FIT_UNCERTAINTY_FLOOR.min(u), u))
+            let u_fit = (FIT_MODEL_MM / moves.max(1e-9)).max(FIT_UNCERTAINTY_FLOOR.min(u));
+            let (w, w_fit) = (u.powi(-2), u_fit.powi(-2));
+            // relative uncertainties: fused in log μ
+            let log_mu = (w * mu.ln() + w_fit * e.mu.ln()) / (w + w_fit);
+            let u_fused = (w + w_fit).powf(-0.5).max(FIT_UNCERTAINTY_FLOOR.min(u));
+            (log_mu.exp(), u_fused)
         }
-        Some(_) => (mu_estimate, u),
+        Some(_) => (mu, u),
         None if s.feedback.mode.grip() => (mu_estimate, u),
         None => (mu, u),
     };
