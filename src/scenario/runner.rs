@@ -352,15 +352,16 @@ fn update_mu(
         // a no-slip bound, or any trusted fit without an uncertainty, replaces μ
         Some(e) if e.lower_bound.is_some() || (e.trusted && u == 0.0) => (mu_estimate, u),
         Some(e) if e.trusted => {
-            let d = p.sensitivity.d_r_final_d_mu.unwrap_or([0.0; 3]);
-            let moves =
-                e.mu * (1e6 * (d[0] * d[0] + d[1] * d[1]) + d[2].to_degrees().powi(2)).sqrt();
-            let u_fit = (FIT_MODEL_MM / moves.max(1e-9)).max(FIT_UNCERTAINTY_FLOOR.min(u));
-            let (w, w_fit) = (u.powi(-2), u_fit.powi(-2));
-            // relative uncertainties: fused in log μ
-            let log_mu = (w * mu.ln() + w_fit * e.mu.ln()) / (w + w_fit);
-            let u_fused = (w + w_fit).powf(-0.5).max(FIT_UNCERTAINTY_FLOOR.min(u));
-            (log_mu.exp(), u_fused)
+            // without a sensitivity (the model lost the plate at μ ± 5 %) the fit counts as
+            // much as the loop's μ so far
+            let u_fit = p.sensitivity.d_r_final_d_mu.map_or(u, |d| {
+                let moves =
+                    e.mu * (1e6 * (d[0] * d[0] + d[1] * d[1]) + d[2].to_degrees().powi(2)).sqrt();
+                FIT_MODEL_MM / moves.max(1e-9)
+            });
+            let floor = FIT_UNCERTAINTY_FLOOR.min(u);
+            let (next, u_fused) = fuse((mu, u), (e.mu, u_fit.max(floor)));
+            (next, u_fused.max(floor))
         }
         Some(_) => (mu, u),
         None if s.feedback.mode.grip() => (mu_estimate, u),
@@ -375,6 +376,14 @@ fn update_mu(
     } else {
         (next, u_next)
     }
+}
+
+/// Two measurements of μ with relative uncertainties, fused by inverse variance in log μ:
+/// the fused μ and its relative uncertainty.
+fn fuse((mu_a, u_a): (f64, f64), (mu_b, u_b): (f64, f64)) -> (f64, f64) {
+    let (w_a, w_b) = (u_a.powi(-2), u_b.powi(-2));
+    let log_mu = (w_a * mu_a.ln() + w_b * mu_b.ln()) / (w_a + w_b);
+    (log_mu.exp(), (w_a + w_b).powf(-0.5))
 }
 
 /// The γ a plan may take the plate to in the model at μ(1 − uncertainty): [`GUARD_GAMMA`]
@@ -569,4 +578,22 @@ fn estimate(
         }
     };
     Ok((grip_mu.or(estimate.map(|e| e.mu)).unwrap_or(mu), estimate))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fuse;
+
+    #[test]
+    fn fusion_weighs_each_measurement_by_its_inverse_variance() {
+        // equal uncertainties: the geometric mean, σ/√2
+        let (mu, u) = fuse((0.16, 0.04), (0.15, 0.04));
+        assert!((mu - (0.16f64 * 0.15).sqrt()).abs() < 1e-12);
+        assert!((u - 0.04 / 2f64.sqrt()).abs() < 1e-12);
+        // a fit 4× as uncertain moves log μ by 1/17 of the way and barely lowers σ
+        let (mu, u) = fuse((0.15, 0.03), (0.20, 0.12));
+        let moved = (mu / 0.15).ln() / (0.20f64 / 0.15).ln();
+        assert!((moved - 1.0 / 17.0).abs() < 1e-12, "{moved}");
+        assert!(u < 0.03 && u > 0.029);
+    }
 }
