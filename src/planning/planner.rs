@@ -52,8 +52,7 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         let Some(excess) = grid_excess(&p, req) else {
             return Ok(as_requested(p, req));
         };
-        for i in 0..3 {
-            let [v, a] = excess[i];
+        for (i, &[v, a]) in excess.iter().enumerate() {
             if v > 1.0 {
                 tight.arm.qd_max[i] *= (1.0 - GRID_MARGIN) / v;
             }
