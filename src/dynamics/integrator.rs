@@ -10,6 +10,8 @@
 //!
 //! Knots of the hand motion (acceleration jumps) are always step boundaries, so a piecewise
 //! polynomial motion with constant slip friction is integrated to round-off.
+use std::cell::{Cell, RefCell};
+
 use nalgebra::Vector3;
 
 use super::GraspModel;
@@ -98,6 +100,48 @@ enum Mode {
     },
 }
 
+/// A hand motion that remembers the states of the last three instants asked for, by exact
+/// piece and time: an RK4 step asks for each of its three instants twice and starts where the
+/// previous step ended.
+struct RecentHand<'a> {
+    hand: &'a dyn HandTrajectory,
+    recent: RefCell<[Option<(usize, u64, HandState)>; 3]>,
+    oldest: Cell<usize>,
+}
+
+impl<'a> RecentHand<'a> {
+    fn new(hand: &'a dyn HandTrajectory) -> Self {
+        Self {
+            hand,
+            recent: RefCell::new([None; 3]),
+            oldest: Cell::new(0),
+        }
+    }
+}
+
+impl HandTrajectory for RecentHand<'_> {
+    fn knots(&self) -> Vec<f64> {
+        self.hand.knots()
+    }
+
+    fn state(&self, piece: usize, t: f64) -> HandState {
+        let bits = t.to_bits();
+        let found = self
+            .recent
+            .borrow()
+            .iter()
+            .flatten()
+            .find_map(|&(p, b, hs)| ((p, b) == (piece, bits)).then_some(hs));
+        found.unwrap_or_else(|| {
+            let hs = self.hand.state(piece, t);
+            let i = self.oldest.get();
+            self.recent.borrow_mut()[i] = Some((piece, bits, hs));
+            self.oldest.set((i + 1) % 3);
+            hs
+        })
+    }
+}
+
 struct Integrator<'a> {
     model: &'a dyn GraspModel,
     hand: &'a dyn HandTrajectory,
@@ -117,13 +161,12 @@ impl Integrator<'_> {
         onset: Option<Vector3<f64>>,
     ) -> Result<(Vector3<f64>, Vector3<f64>)> {
         let (r_f, nu) = relative_twist(object, &hand.q, &hand.qd);
-        let gls = self.model.limit_surface(&r_f, hand.q.z)?;
         let direction = match onset {
             Some(d) if slip_speed(self.model, &nu) <= ZERO_SLIP => d,
             _ => nu,
         };
         let m = self.model.mass_matrix();
-        let f = gls.sliding_wrench(&direction) + self.model.gravity();
+        let f = self.model.sliding_wrench(&r_f, hand.q.z, &direction)? + self.model.gravity();
         Ok((
             Vector3::new(f.x / m[(0, 0)], f.y / m[(1, 1)], f.z / m[(2, 2)]),
             nu,
@@ -351,6 +394,7 @@ pub fn simulate(
             limit: "at least two, strictly increasing".into(),
         });
     }
+    let hand = &RecentHand::new(hand);
     let it = Integrator { model, hand };
     let mut t = knots[0];
     let mut mode = Mode::Stick { r_b: *r_b0 };

@@ -44,4 +44,16 @@ pub trait GraspModel {
     /// object CM (world axes) with hand orientation `theta_f`. Errors when the grasp cannot hold
     /// the object at all there (e.g. γ > γ_max).
     fn limit_surface(&self, r_f: &Vector2<f64>, theta_f: f64) -> Result<GraspLimitSurface>;
+    /// The friction wrench on the object (𝓑⁺) while the hand slides with twist ν relative to
+    /// it at that configuration: [`GraspLimitSurface::sliding_wrench`] of
+    /// [`GraspModel::limit_surface`], which a model may compute without building the surface
+    /// (the slip dynamics need it at every integration stage).
+    fn sliding_wrench(
+        &self,
+        r_f: &Vector2<f64>,
+        theta_f: f64,
+        nu: &Vector3<f64>,
+    ) -> Result<Vector3<f64>> {
+        Ok(self.limit_surface(r_f, theta_f)?.sliding_wrench(nu))
+    }
 }

@@ -37,7 +37,7 @@ impl EllipsoidLs {
     }
 
     /// From a factor `L` with `A = L Lᵀ` and its inverse, both exact closed forms of a model
-    /// (no factorization: the pinch model's pads are rebuilt at every step of a slip).
+    /// (no factorization: the pinch model builds its pads at every sticking step).
     pub(crate) fn from_factor(l: Matrix3<f64>, l_inv: Matrix3<f64>) -> Self {
         debug_assert!(
             (l * l_inv - Matrix3::identity()).abs().max() < 1e-9,
@@ -90,13 +90,7 @@ impl EllipsoidLs {
     /// `Γ(v)` (eq. 10): the friction wrench for relative sliding twist `v`. At `v = 0` the
     /// sliding direction is undefined and any wrench in the LS is admissible; this returns 0.
     pub fn gamma(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        let a_inv_v = self.a_inv * v;
-        let n2 = v.dot(&a_inv_v);
-        if n2 > 0.0 {
-            a_inv_v / n2.sqrt()
-        } else {
-            Vector3::zeros()
-        }
+        ellipsoid_gamma(&self.a_inv, v)
     }
 
     /// This surface expressed in axes rotated by `angle` about z: if `f' = Rᵀ f` are the wrench
@@ -108,5 +102,16 @@ impl EllipsoidLs {
         let a = r * self.a * r.transpose();
         // A rotation keeps A symmetric positive definite.
         Self::new(0.5 * (a + a.transpose())).expect("rotation preserves positive definiteness")
+    }
+}
+
+/// [`EllipsoidLs::gamma`] of the surface with `A⁻¹ = a_inv`: `A⁻¹v / √(vᵀA⁻¹v)`, 0 at `v = 0`.
+pub(crate) fn ellipsoid_gamma(a_inv: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    let a_inv_v = a_inv * v;
+    let n2 = v.dot(&a_inv_v);
+    if n2 > 0.0 {
+        a_inv_v / n2.sqrt()
+    } else {
+        Vector3::zeros()
     }
 }

@@ -35,6 +35,7 @@ mod wrench;
 
 pub use contact::{Contact, Utilization, UtilizationMethod};
 pub use ellipsoid::EllipsoidLs;
+pub(crate) use ellipsoid::ellipsoid_gamma;
 pub use grasp::GraspLimitSurface;
 // for the SQP's subproblems that its own QP solver fails on (planning::qp)
 pub(crate) use socp::{Accuracy, solve_conic};
