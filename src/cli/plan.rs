@@ -8,6 +8,7 @@ use serde_json::json;
 
 use super::{CliError, Report};
 use crate::arm::ArmConfig;
+use crate::dynamics::grasp_in_degrees;
 use crate::error::Error;
 use crate::pinch::PinchParams;
 use crate::planning::{
@@ -244,7 +245,7 @@ impl PlanArgs {
 fn nearest_goal(req: &PlanRequest) -> Result<(serde_json::Value, String), CliError> {
     Ok(match nearest_feasible_goal(req, 6)? {
         Some(n) => {
-            let g = [n.goal.x, n.goal.y, n.goal.z.to_degrees()];
+            let g = grasp_in_degrees(&n.goal);
             let t = n.plan.vars.t1 + n.plan.vars.t2 + n.plan.vars.t3;
             (
                 json!({"goal": g, "fraction": n.fraction, "shortfall_mm": n.shortfall[0],

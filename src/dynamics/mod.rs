@@ -25,7 +25,7 @@ pub mod sticking;
 
 pub use hand::{HandState, HandTrajectory, PiecewiseConstantAccel, SampledHand};
 pub use integrator::{ContactMode, IntegratorOptions, Sample, Simulation, SlipEvent, simulate};
-pub use relative::{RelativeMotion, T, grasp_error, wrap_angle};
+pub use relative::{RelativeMotion, T, grasp_error, grasp_in_degrees, wrap_angle};
 pub use sliding::{SlidingAccel, forward_sliding, inverse_sliding, relative_twist};
 pub use sticking::{ObjectState, StickingRequirement, sticking_wrench, stuck_object};
 

@@ -16,6 +16,11 @@ pub fn wrap_angle(a: f64) -> f64 {
     (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
+/// A grasp `[x, y, θ]` with θ in degrees (as scenario files and reports write it).
+pub fn grasp_in_degrees(r: &Vector3<f64>) -> [f64; 3] {
+    [r.x, r.y, r.z.to_degrees()]
+}
+
 /// The distance between two grasps `r_fᴮ = [x, y, θ]`: `[mm, deg]`, the angle the shorter way.
 pub fn grasp_error(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 2] {
     [

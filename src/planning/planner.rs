@@ -49,9 +49,10 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
     let mut tight = req.clone();
     let mut p = solve(req, warm)?;
     for _ in 0..GRID_RESOLVES {
-        let Some(excess) = grid_excess(&p, req) else {
-            return Ok(as_requested(p, req));
-        };
+        let excess = grid_ratios(&p, req);
+        if !exceeds(&excess) {
+            return Ok(as_requested(p, req, &excess));
+        }
         for (i, &[v, a]) in excess.iter().enumerate() {
             if v > 1.0 {
                 tight.arm.qd_max[i] *= (1.0 - GRID_MARGIN) / v;
@@ -62,30 +63,27 @@ fn plan_from(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         }
         p = solve(&tight, Some(&p.warm_start()))?;
     }
-    match grid_excess(&p, req) {
-        None => Ok(as_requested(p, req)),
-        Some(excess) => {
-            let (i, k, r) = (0..6)
-                .map(|j| (j / 2, j % 2, excess[j / 2][j % 2]))
-                .fold((0, 0, 0.0), |b, x| if x.2 > b.2 { x } else { b });
-            let what = ["speed", "acceleration"][k];
-            Err(Error::Infeasible {
-                binding: format!(
-                    "{} {what} on the {} Hz output grid (Table I)",
-                    crate::arm::JOINT_NAMES[i],
-                    req.options.rate
-                ),
-                violation: r - 1.0,
-            })
-        }
+    let excess = grid_ratios(&p, req);
+    if !exceeds(&excess) {
+        return Ok(as_requested(p, req, &excess));
     }
+    let (i, k, r) = (0..6)
+        .map(|j| (j / 2, j % 2, excess[j / 2][j % 2]))
+        .fold((0, 0, 0.0), |b, x| if x.2 > b.2 { x } else { b });
+    let what = ["speed", "acceleration"][k];
+    Err(Error::Infeasible {
+        binding: format!(
+            "{} {what} on the {} Hz output grid (Table I)",
+            crate::arm::JOINT_NAMES[i],
+            req.options.rate
+        ),
+        violation: r - 1.0,
+    })
 }
 
-/// Per joint, the output samples' largest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max against `req`'s
-/// limits, if any exceeds 1 (beyond 10⁻⁶, the testbed's tolerance); `None` if all keep them.
-fn grid_excess(p: &Plan, req: &PlanRequest) -> Option<[[f64; 2]; 3]> {
-    let r = grid_ratios(p, req);
-    r.iter().flatten().any(|&x| x > 1.0 + 1e-6).then_some(r)
+/// Whether any of [`grid_ratios`] exceeds 1 (beyond 10⁻⁶, the testbed's tolerance).
+fn exceeds(ratios: &[[f64; 2]; 3]) -> bool {
+    ratios.iter().flatten().any(|&x| x > 1.0 + 1e-6)
 }
 
 /// Per joint, the output samples' largest |q̇ᵢ|/q̇ᵢ,max and |q̈ᵢ|/q̈ᵢ,max against `req`'s limits.
@@ -100,10 +98,9 @@ fn grid_ratios(p: &Plan, req: &PlanRequest) -> [[f64; 2]; 3] {
     r
 }
 
-/// `p` (solved under tightened limits) with the request as asked and its joint ratios
+/// `p` (solved under tightened limits) with the request as asked and its joint ratios `r`
 /// against the limits asked.
-fn as_requested(mut p: Plan, req: &PlanRequest) -> Plan {
-    let r = grid_ratios(&p, req);
+fn as_requested(mut p: Plan, req: &PlanRequest, r: &[[f64; 2]; 3]) -> Plan {
     for k in 0..2 {
         p.max_joint_ratio[k] = r.iter().map(|x| x[k]).fold(0.0, f64::max);
     }

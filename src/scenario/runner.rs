@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::config::{Estimator, FirstShot, GUARD_GAMMA, Scenario};
 use super::estimate::{MuEstimate, estimate_mu};
 use crate::arm::Planar3R;
-use crate::dynamics::grasp_error;
+use crate::dynamics::{grasp_error, grasp_in_degrees};
 use crate::error::{Error, Result};
 use crate::feedback::{FeedbackMode, FeedbackSummary, SlideReference};
 use crate::planning::{
@@ -154,10 +154,6 @@ impl<A: LoopObserver + ?Sized, B: LoopObserver + ?Sized> LoopObserver for (&mut 
     }
 }
 
-fn deg(r: &Vector3<f64>) -> [f64; 3] {
-    [r.x, r.y, r.z.to_degrees()]
-}
-
 /// One iteration's plan and how it came about.
 struct IterationPlan {
     plan: Plan,
@@ -203,7 +199,7 @@ fn plan_to_goal(
                     let best = BestEffort {
                         binding: e.to_string(),
                         fraction: n.fraction,
-                        goal: deg(&n.goal),
+                        goal: grasp_in_degrees(&n.goal),
                         shortfall: [1e3 * d.xy().norm(), d.z.abs().to_degrees()],
                     };
                     Ok((n.plan, reserve, Some(best)))
@@ -460,10 +456,10 @@ pub fn run_warm(
         let record = IterationRecord {
             iteration: k,
             mu_plan: mu_planned,
-            initial: deg(&r_meas),
-            planned_final: deg(&p.request.r_goal),
-            simulated_final: deg(&r_final),
-            measured_final: deg(&r_seen),
+            initial: grasp_in_degrees(&r_meas),
+            planned_final: grasp_in_degrees(&p.request.r_goal),
+            simulated_final: grasp_in_degrees(&r_final),
+            measured_final: grasp_in_degrees(&r_seen),
             error: grasp_error(&r_final, &s.goal),
             mu_estimate,
             mu_uncertainty: u_next,
@@ -508,7 +504,7 @@ fn stop_before(s: &Scenario, r_meas: &Vector3<f64>, k: usize) -> Option<Verdict>
     let gamma = r_meas.xy().norm();
     if gamma > s.pinch.gamma_max() {
         return Some(Verdict::GraspLost {
-            measured: deg(r_meas),
+            measured: grasp_in_degrees(r_meas),
             gamma,
             gamma_max: s.pinch.gamma_max(),
         });

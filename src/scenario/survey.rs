@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::batch::Spread;
 use super::config::{Scenario, SurveySettings};
 use super::runner::{IterationRecord, ScenarioReport, Verdict, run};
+use crate::dynamics::grasp_in_degrees;
 use crate::error::{Error, Result};
 
 /// One trial of a survey.
@@ -183,8 +184,8 @@ pub fn run_survey(scenario: &Scenario, v: &SurveySettings) -> Result<SurveyRepor
             };
             Ok(SurveyTrial {
                 index: i,
-                initial: [s.initial.x, s.initial.y, s.initial.z.to_degrees()],
-                goal: [s.goal.x, s.goal.y, s.goal.z.to_degrees()],
+                initial: grasp_in_degrees(&s.initial),
+                goal: grasp_in_degrees(&s.goal),
                 mu_true: s.mu_true,
                 first_plan,
                 report,
