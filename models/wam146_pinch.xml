@@ -23,7 +23,7 @@
             <site name="contact_centre" pos="0 0 0" size="0.003"/>
             <geom name="pad_bottom" type="sphere" pos="0 0 -0.0269" size="0.0254" mass="0.02" condim="4" friction="0.16 0.00256032 0" solref="0.002 1" contype="2" conaffinity="1" rgba="0.2 0.4 0.9 1"/>
             <body name="finger_top" pos="0 0 0" gravcomp="1">
-              <joint name="finger_press" type="slide" axis="0 0 1" damping="2"/>
+              <joint name="finger_press" type="slide" axis="0 0 1" damping="0"/>
               <geom name="pad_top" type="sphere" pos="0 0 0.0269" size="0.0254" mass="0.02" condim="4" friction="0.16 0.00256032 0" solref="0.002 1" contype="2" conaffinity="1" rgba="0.9 0.4 0.2 1"/>
             </body>
             <body name="plate" pos="0 0 0">

@@ -26,6 +26,7 @@
 //! [simulation]
 //! pad_model = "sheared-sphere"  # or "soft-sphere", "patch" (7 points per pad), "pressure-patch" (docs/testbed.md)
 //! timestep = 0.001
+//! press_damping = 0.0  # N s/m on the top pad's press slide (docs/testbed.md, "The press slide")
 //! kp = 2500.0
 //! kd = 100.0
 //! settle = 0.3
@@ -180,6 +181,7 @@ impl Default for PlannerSection {
 struct SimulationSection {
     pad_model: PadModel,
     timestep: f64,
+    press_damping: f64,
     kp: f64,
     kd: f64,
     settle: f64,
@@ -191,6 +193,7 @@ impl Default for SimulationSection {
         Self {
             pad_model: PadModel::default(),
             timestep: 0.001,
+            press_damping: crate::simulation::PRESS_DAMPING,
             kp: 2500.0,
             kd: 100.0,
             settle: 0.3,
@@ -451,6 +454,8 @@ pub struct Scenario {
     pub timestep: f64,
     /// Pad contact model of the simulated world.
     pub pad_model: PadModel,
+    /// Viscous damping of the top pad's press slide (N·s/m).
+    pub press_damping: f64,
     /// Tracking gains.
     pub gains: [f64; 2],
     /// Settle and hold times (s).
@@ -561,6 +566,12 @@ impl File {
                 &format!("{tick} s / k for a whole k (the control tick in whole steps)"),
             ));
         }
+        check::within(
+            "simulation.press_damping",
+            self.simulation.press_damping,
+            0.0,
+            crate::simulation::PRESS_DAMPING_MAX,
+        )?;
         check::positive("simulation.kp", self.simulation.kp)?;
         check::non_negative("simulation.kd", self.simulation.kd)?;
         let rest = crate::simulation::MAX_REST;
@@ -812,6 +823,7 @@ impl Scenario {
             rate: f.planner.rate,
             timestep: f.simulation.timestep,
             pad_model: f.simulation.pad_model,
+            press_damping: f.simulation.press_damping,
             gains: [f.simulation.kp, f.simulation.kd],
             settle_hold: [f.simulation.settle, f.simulation.hold],
             pinch,

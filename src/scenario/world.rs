@@ -43,6 +43,7 @@ impl Scenario {
             arm: self.arm.clone(),
             timestep: self.timestep,
             pad_model: self.pad_model,
+            press_damping: self.press_damping,
             joint_damping: d.joint_damping.map(|c| c * w.damping_scale),
             friction_map: w.friction_map,
             ..d

@@ -48,6 +48,19 @@ pub enum PadModel {
     ShearedSphere,
 }
 
+/// Default viscous damping of the top pad's press slide (N·s/m): none, so that the pad
+/// presses with the spring's force alone, `f_N1 = (L_S/L)|S|` (eq. 27), as the pinch model
+/// assumes. MuJoCo's soft contacts part while they slide (the plate and the top pad rose by
+/// 0.5 and 0.8 mm during the §IX-A slide, at up to 15 mm/s); a damped slide turns that motion
+/// into force: with 2 N·s/m the pads' normal forces ran +1.7 % / +2.5 % above eq. 27/37 at the
+/// slide's start and −1.6 % at its end, and at matched μ the §IX-A first shot missed by
+/// 2.8 mm instead of 1.5 mm (docs/testbed.md, "The press slide").
+pub const PRESS_DAMPING: f64 = 0.0;
+
+/// The largest press-slide damping accepted (N·s/m): 50× the value whose normal-force
+/// excursions are described at [`PRESS_DAMPING`].
+pub const PRESS_DAMPING_MAX: f64 = 100.0;
+
 /// Point contacts per pad of [`PadModel::PressurePatch`]: four rings of four.
 pub const PRESSURE_PATCH_POINTS: usize = 16;
 
@@ -115,6 +128,8 @@ pub struct TestbedParams {
     pub noslip_iterations: u32,
     /// MuJoCo's `impratio` (friction-to-normal impedance ratio of elliptic cones).
     pub impratio: f64,
+    /// Viscous damping of the top pad's press slide (N·s/m); see [`PRESS_DAMPING`].
+    pub press_damping: f64,
     /// Link masses (kg).
     pub link_mass: [f64; 3],
     /// Joint damping (N·m·s/rad).
@@ -139,6 +154,7 @@ impl Default for TestbedParams {
             plate_thickness: 0.003,
             noslip_iterations: 5,
             impratio: 10.0,
+            press_damping: PRESS_DAMPING,
             link_mass: [6.0, 2.5, 0.8],
             joint_damping: [0.5, 0.3, 0.05],
             joint_armature: [0.2, 0.1, 0.02],
@@ -168,6 +184,7 @@ impl TestbedParams {
         )?;
         check::positive("plate_thickness", self.plate_thickness)?;
         check::positive("impratio", self.impratio)?;
+        check::within("press_damping", self.press_damping, 0.0, PRESS_DAMPING_MAX)?;
         if let Some(m) = &self.friction_map {
             m.validate()?;
         }
@@ -198,7 +215,7 @@ impl TestbedParams {
         match self.pad_model {
             PadModel::SoftSphere | PadModel::ShearedSphere => format!(
                 r#"<geom name="{name}" type="sphere" pos="0 0 {z}" size="{a}" mass="0.02" condim="4" friction="{mu} {torsion} 0" solref="{sr} 1" contype="2" conaffinity="1" rgba="{rgba}"/>"#,
-                z = side * (0.5 * h + a)
+                z = side * (0.5 * h + a),
             ),
             PadModel::Patch => {
                 let rs = 0.25 * a;
@@ -341,7 +358,7 @@ impl TestbedParams {
             <site name="contact_centre" pos="0 0 0" size="0.003"/>
             {pad_bottom}
             <body name="finger_top" pos="0 0 0" gravcomp="1">
-              <joint name="finger_press" type="slide" axis="0 0 1" damping="2"/>
+              <joint name="finger_press" type="slide" axis="0 0 1" damping="{press_damping}"/>
               {pad_top}
             </body>
             <body name="plate" pos="0 0 0">
@@ -367,6 +384,7 @@ impl TestbedParams {
 "#,
             dt = self.timestep,
             imp = self.impratio,
+            press_damping = self.press_damping,
             noslip = self.noslip_iterations,
             qd0 = self.arm.qd_max[0],
             qd1 = self.arm.qd_max[1],
