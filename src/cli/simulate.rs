@@ -36,6 +36,10 @@ pub struct SimulateArgs {
     /// MuJoCo time step (s; at most 0.001).
     #[arg(long, default_value_t = 0.001)]
     pub timestep: f64,
+    /// Viscous damping of the top pad's press slide (N·s/m; docs/testbed.md, "The press
+    /// slide").
+    #[arg(long = "press-damping", default_value_t = crate::simulation::PRESS_DAMPING)]
+    pub press_damping: f64,
     /// Write the simulated trajectory (one row per control tick) to this CSV (SI units,
     /// radians).
     #[arg(long)]
@@ -92,6 +96,7 @@ pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
         mu_true: args.mu_true,
         pad_model: args.pad_model,
         timestep: args.timestep,
+        press_damping: args.press_damping,
         ..TestbedParams::default()
     };
     let mut tb = Testbed::new(&params)?;

@@ -54,7 +54,7 @@ pub enum PadModel {
 /// 0.5 and 0.8 mm during the §IX-A slide, at up to 15 mm/s); a damped slide turns that motion
 /// into force: with 2 N·s/m the pads' normal forces ran +1.7 % / +2.5 % above eq. 27/37 at the
 /// slide's start and −1.6 % at its end, and at matched μ the §IX-A first shot missed by
-/// 2.8 mm instead of 1.5 mm (docs/testbed.md, "The press slide").
+/// 2.46 mm instead of 1.47 mm (docs/testbed.md, "The press slide").
 pub const PRESS_DAMPING: f64 = 0.0;
 
 /// The largest press-slide damping accepted (N·s/m): 50× the value whose normal-force
