@@ -72,6 +72,25 @@ impl<T: Real> Collector<T> {
         }
     }
 
+    /// The same groups in another scalar, `f` applied to each value (e.g. carried into other
+    /// dual directions).
+    pub(super) fn map<U: Real>(self, f: impl Fn(&T) -> U) -> Collector<U> {
+        Collector {
+            rho: self.rho,
+            groups: self
+                .groups
+                .iter()
+                .map(|g| Group {
+                    worst: f(&g.worst),
+                    sum: f(&g.sum),
+                })
+                .collect(),
+            labels: self.labels,
+            base: self.base,
+            slot: self.slot,
+        }
+    }
+
     /// Appends each group's `KS + shift` (groups that got samples, in order) to `values`, and
     /// its worst sample's description to `labels` if they were kept.
     pub(super) fn aggregates(&self, shift: f64, values: &mut Vec<T>, labels: &mut Vec<String>) {

@@ -2,14 +2,15 @@
 //! aggregated constraints of the 15 design variables, evaluated in `f64` for values or in dual
 //! numbers ([`crate::dual`]) for their exact first derivatives.
 use nalgebra::{Matrix3, Vector3};
+use num_dual::DualSVec64;
 
 use super::aggregate::{Collector, segment};
 use super::request::{Objective, PlanRequest};
-use super::slide::SlideProfile;
+use super::slide::{SlideNodes, SlideProfile};
 use super::sqp::{Derivatives, Nlp};
 use super::trajectory::{DesignVars, Phase, Trajectory, TrajectoryPoint};
 use crate::arm::{JOINT_NAMES, Planar3R};
-use crate::dual::{self, Dual15, Real, c3, re3};
+use crate::dual::{self, ALL, Directions, Dual15, Real, c3, re3};
 use crate::dynamics::{GraspModel, T};
 use crate::error::{Error, Result};
 use crate::friction::GraspLimitSurface;
@@ -24,7 +25,30 @@ struct PhaseEval<S> {
     q_last: Vector3<f64>,
 }
 
+impl<S: Real> PhaseEval<S> {
+    /// The same evaluation in another scalar, `f` applied to each value.
+    fn map<U: Real>(self, f: impl Fn(&S) -> U) -> PhaseEval<U> {
+        PhaseEval {
+            effort: f(&self.effort),
+            constraints: self.constraints.map(f),
+            q_last: self.q_last,
+        }
+    }
+}
+
 const PHASES: [Phase; 3] = [Phase::Stick1, Phase::Slide, Phase::Stick2];
+
+/// The variables each phase's samples depend on, as dual directions (the layout of
+/// [`DesignVars::from_slice`]: `q_o(0)` 0-2, `q_o(T₁)` 3-5, `q̇_o(T₁)` 6-8, T₁ 9, T₂ 10,
+/// `q_o(T_total)` 11-13, T₃ 14). Phase 1: its cubic from `q_o(0)` at rest to
+/// `(q_o(T₁), q̇_o(T₁))` in T₁, sampled at `k T₁/n`.
+const STICK1_VARS: Directions<10> = Directions([0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
+/// The slide: integrated from `(q_o(T₁), q̇_o(T₁))` over T₂, its nodes at `T₁ + s T₂` (T₁ only
+/// in the sample times, which the constraints do not use).
+const SLIDE_VARS: Directions<8> = Directions([3, 4, 5, 6, 7, 8, 9, 10]);
+/// Phase 3: its cubic from the slide's end to `q_o(T_total)` at rest in T₃, sampled at
+/// `T₁ + T₂ + k T₃/n` (T₁ only there: the derivative along it cancels in `t − (T₁ + T₂)`).
+const STICK2_VARS: Directions<12> = Directions([3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14]);
 
 /// The planning problem of one request at one sampling density.
 pub(super) struct Problem<'a> {
@@ -324,8 +348,34 @@ impl Nlp for Problem<'_> {
 }
 
 impl Problem<'_> {
+    /// [`Problem::evaluate_labelled`] in dual numbers, each phase along only the variables it
+    /// depends on (10, 8 and 12 directions instead of 15), the slide integrated once along its
+    /// own (its end carried into the sticking phases'), the phases' values scattered back into
+    /// the 15 and combined in `Dual15`: the same values and derivatives bit for bit, but for the
+    /// sign of a zero derivative along a variable a phase does not depend on (+0 here, where
+    /// one evaluation along all 15 may carry −0).
     fn evaluate_dual(&self, x: &[f64]) -> Result<Derivatives> {
-        let (f, c, _) = self.evaluate_labelled::<Dual15>(&dual::seeded(x), false)?;
+        let (profile, r_init, r_goal) = (self.profile, &self.req.r_init, &self.req.r_goal);
+        let v = DesignVars::from_slice(&SLIDE_VARS.seeded(x));
+        let slide = profile.integrate(&v.q1, &v.v1, v.t2);
+        // the sticking phases use only the slide's end (phase 3's start; in phase 1's
+        // trajectory, unused, without its T₂ derivative)
+        let (end1, end3) = (
+            slide_end(&slide, &STICK1_VARS),
+            slide_end(&slide, &STICK2_VARS),
+        );
+        let stick1 = self.phase_dual(Phase::Stick1, &STICK1_VARS, x, None, |v| {
+            Trajectory::sticking_phases(profile, r_init, r_goal, v, end1)
+        })?;
+        let sliding = self.phase_dual(Phase::Slide, &SLIDE_VARS, x, Some(stick1.q_last), |v| {
+            Trajectory::with_slide(profile, r_init, r_goal, v, slide)
+        })?;
+        let stick2 =
+            self.phase_dual(Phase::Stick2, &STICK2_VARS, x, Some(sliding.q_last), |v| {
+                Trajectory::sticking_phases(profile, r_init, r_goal, v, end3)
+            })?;
+        let vars = DesignVars::from_slice(&ALL.seeded(x));
+        let (f, c, _) = self.combine(&vars, &[stick1, sliding, stick2]);
         Ok(Derivatives {
             f: f.re,
             gradient: dual::gradient(&f).to_vec(),
@@ -333,6 +383,32 @@ impl Problem<'_> {
             jacobian: c.iter().map(|v| dual::gradient(v).to_vec()).collect(),
         })
     }
+
+    /// One phase in dual numbers along `directions`, on the `trajectory` of `x` seeded along
+    /// them, its values scattered into the 15 directions.
+    fn phase_dual<'p, const N: usize>(
+        &self,
+        phase: Phase,
+        directions: &Directions<N>,
+        x: &[f64],
+        q_ref: Option<Vector3<f64>>,
+        trajectory: impl FnOnce(DesignVars<DualSVec64<N>>) -> Trajectory<'p, DualSVec64<N>>,
+    ) -> Result<PhaseEval<Dual15>> {
+        let traj = trajectory(DesignVars::from_slice(&directions.seeded(x)));
+        let e = self.evaluate_phase(&traj, phase, q_ref, false)?;
+        Ok(e.map(directions.lift(&ALL)))
+    }
+}
+
+/// The object state `(q_o, q̇_o)` at the end of a slide integrated along [`SLIDE_VARS`], along
+/// the directions `to`.
+fn slide_end<const M: usize>(
+    slide: &SlideNodes<DualSVec64<8>>,
+    to: &Directions<M>,
+) -> (Vector3<DualSVec64<M>>, Vector3<DualSVec64<M>>) {
+    let lift = SLIDE_VARS.lift(to);
+    let n = slide.q.len() - 1;
+    (slide.q[n].map(|c| lift(&c)), slide.qd[n].map(|c| lift(&c)))
 }
 
 /// Bounds and scales of the 15 variables (durations 0.03-3 s).
@@ -356,7 +432,9 @@ pub(super) fn bounds_and_scale() -> ([f64; 15], [f64; 15], [f64; 15]) {
 #[cfg(test)]
 mod tests {
     //! The dual-number derivatives equal central differences of the `f64` evaluation, at the
-    //! §IX-A plan and at random points around it, and their values the evaluation's.
+    //! §IX-A plan and at random points around it, and their values the evaluation's; the
+    //! phase-wise ones are those of one evaluation along all 15 directions, bit for bit but for
+    //! the sign of zeros.
     use rand::{Rng, SeedableRng, rngs::StdRng};
 
     use super::*;
@@ -386,6 +464,21 @@ mod tests {
                 }
             }
             let d = problem.evaluate_dual(&x).unwrap();
+            // the one evaluation along all 15 directions': its values bit for bit, its
+            // derivatives too but for the sign of zeros (`==`)
+            let (f15, c15, _) = problem
+                .evaluate_labelled::<Dual15>(&ALL.seeded(&x), false)
+                .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+            assert_eq!(d.f.to_bits(), f15.re.to_bits(), "point {point}");
+            assert_eq!(d.gradient, dual::gradient(&f15), "point {point}");
+            assert_eq!(
+                bits(&d.c),
+                bits(&c15.iter().map(|v| v.re).collect::<Vec<_>>())
+            );
+            for (j, (row, v)) in d.jacobian.iter().zip(&c15).enumerate() {
+                assert_eq!(row, &dual::gradient(v), "point {point}, row {j}");
+            }
             let (f, c) = problem.evaluate(&x).unwrap();
             // the same arithmetic up to the rounding of num-dual's real parts
             let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());

@@ -165,11 +165,42 @@ impl<'a, T: Real> Trajectory<'a, T> {
         vars: DesignVars<T>,
         slide: SlideNodes<T>,
     ) -> Self {
-        let phase1 = Cubic::new(vars.q0, Vector3::zeros(), vars.q1, vars.v1, vars.t1);
         let n = slide.q.len() - 1;
+        let end = (slide.q[n], slide.qd[n]);
+        Self::from_parts(profile, r_init, r_goal, vars, slide, end)
+    }
+
+    /// The sticking phases of `vars` alone, phase 3 starting from the slide's end state
+    /// `(q_o, q̇_o)` (e.g. to evaluate each along its own dual directions); the slide's points
+    /// are not there to ask for.
+    pub(crate) fn sticking_phases(
+        profile: &'a SlideProfile,
+        r_init: &Vector3<f64>,
+        r_goal: &Vector3<f64>,
+        vars: DesignVars<T>,
+        slide_end: (Vector3<T>, Vector3<T>),
+    ) -> Self {
+        let slide = SlideNodes {
+            t2: vars.t2,
+            q: Vec::new(),
+            qd: Vec::new(),
+            qdd: Vec::new(),
+        };
+        Self::from_parts(profile, r_init, r_goal, vars, slide, slide_end)
+    }
+
+    fn from_parts(
+        profile: &'a SlideProfile,
+        r_init: &Vector3<f64>,
+        r_goal: &Vector3<f64>,
+        vars: DesignVars<T>,
+        slide: SlideNodes<T>,
+        (q_end_slide, qd_end_slide): (Vector3<T>, Vector3<T>),
+    ) -> Self {
+        let phase1 = Cubic::new(vars.q0, Vector3::zeros(), vars.q1, vars.v1, vars.t1);
         let phase3 = Cubic::new(
-            slide.q[n],
-            slide.qd[n],
+            q_end_slide,
+            qd_end_slide,
             vars.q_end,
             Vector3::zeros(),
             vars.t3,
