@@ -1,7 +1,7 @@
 //! The planning problem as the SQP sees it (§VII-B): the objective and the sampled,
 //! aggregated constraints of the 15 design variables, evaluated in `f64` for values or in dual
 //! numbers ([`crate::dual`]) for their exact first derivatives.
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use num_dual::DualSVec64;
 
 use super::aggregate::{Collector, segment};
@@ -380,7 +380,11 @@ impl Problem<'_> {
             f: f.re,
             gradient: dual::gradient(&f).to_vec(),
             c: c.iter().map(|v| v.re).collect(),
-            jacobian: c.iter().map(|v| dual::gradient(v).to_vec()).collect(),
+            jacobian: DMatrix::from_row_iterator(
+                c.len(),
+                DesignVars::N,
+                c.iter().flat_map(dual::gradient),
+            ),
         })
     }
 
@@ -476,8 +480,9 @@ mod tests {
                 bits(&d.c),
                 bits(&c15.iter().map(|v| v.re).collect::<Vec<_>>())
             );
-            for (j, (row, v)) in d.jacobian.iter().zip(&c15).enumerate() {
-                assert_eq!(row, &dual::gradient(v), "point {point}, row {j}");
+            for (j, v) in c15.iter().enumerate() {
+                let row: Vec<f64> = d.jacobian.row(j).iter().copied().collect();
+                assert_eq!(row, dual::gradient(v), "point {point}, row {j}");
             }
             let (f, c) = problem.evaluate(&x).unwrap();
             // the same arithmetic up to the rounding of num-dual's real parts
@@ -496,7 +501,7 @@ mod tests {
                 let central = |a: f64, b: f64| (a - b) / (2.0 * h);
                 // relative to the column's size in scaled units (what the SQP sees)
                 let col: Vec<(f64, f64)> = std::iter::once((d.gradient[i], central(fp, fm)))
-                    .chain((0..c.len()).map(|j| (d.jacobian[j][i], central(cp[j], cm[j]))))
+                    .chain((0..c.len()).map(|j| (d.jacobian[(j, i)], central(cp[j], cm[j]))))
                     .collect();
                 let size = col.iter().map(|(e, _)| e.abs()).fold(0.0, f64::max) * scale[i];
                 for (j, (exact, fd)) in col.iter().enumerate() {

@@ -37,8 +37,8 @@ pub struct Derivatives {
     pub gradient: Vec<f64>,
     /// `c(x)`.
     pub c: Vec<f64>,
-    /// `∂cⱼ/∂x`, row by row.
-    pub jacobian: Vec<Vec<f64>>,
+    /// `∂cⱼ/∂xᵢ` at row j, column i.
+    pub jacobian: DMatrix<f64>,
 }
 
 /// A problem for [`solve`]. Without exact derivatives the difference quotients of a Jacobian
@@ -376,7 +376,10 @@ impl<'a> Scaled<'a> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         let n = p.z.len();
         let g = DVector::from_fn(n, |i, _| d.gradient[i] * self.sc[i]);
-        let jac = DMatrix::from_fn(d.c.len(), n, |j, i| d.jacobian[j][i] * self.sc[i]);
+        let mut jac = d.jacobian;
+        for (mut column, s) in jac.column_iter_mut().zip(&self.sc) {
+            column *= *s;
+        }
         if g.iter().chain(jac.iter()).any(|v| !v.is_finite()) {
             return Err(not_finite());
         }
