@@ -583,9 +583,8 @@ impl State {
     /// What the quadratic model predicts for the step `p` at the current merit weight.
     fn model(&self, p: &DVector<f64>) -> Model {
         let c = &self.cur.c;
-        let model_viol: f64 = (0..c.len())
-            .map(|j| (c[j] + self.jac.row(j).dot(&p.transpose())).max(0.0))
-            .sum();
+        let jp = &self.jac * p;
+        let model_viol: f64 = c.iter().zip(&jp).map(|(cj, d)| (cj + d).max(0.0)).sum();
         let pred = self.merit_rho * l1_violation(c)
             - (self.g.dot(p) + 0.5 * p.dot(&(&self.b * p)) + self.merit_rho * model_viol);
         Model {
