@@ -377,10 +377,12 @@ impl<'a> Scaled<'a> {
         let n = p.z.len();
         let g = DVector::from_fn(n, |i, _| d.gradient[i] * self.sc[i]);
         let mut jac = d.jacobian;
-        for (mut column, s) in jac.column_iter_mut().zip(&self.sc) {
-            column *= *s;
+        let m = jac.nrows();
+        // column-major: one slice of m entries per variable
+        for (column, s) in jac.as_mut_slice().chunks_exact_mut(m.max(1)).zip(&self.sc) {
+            column.iter_mut().for_each(|v| *v *= s);
         }
-        if g.iter().chain(jac.iter()).any(|v| !v.is_finite()) {
+        if !(g.iter().all(|v| v.is_finite()) && jac.as_slice().iter().all(|v| v.is_finite())) {
             return Err(not_finite());
         }
         Ok((g, jac))
