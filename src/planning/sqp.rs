@@ -37,8 +37,8 @@ pub struct Derivatives {
     pub gradient: Vec<f64>,
     /// `c(x)`.
     pub c: Vec<f64>,
-    /// `∂cⱼ/∂x`, row by row.
-    pub jacobian: Vec<Vec<f64>>,
+    /// `∂cⱼ/∂xᵢ` at row j, column i.
+    pub jacobian: DMatrix<f64>,
 }
 
 /// A problem for [`solve`]. Without exact derivatives the difference quotients of a Jacobian
@@ -376,8 +376,13 @@ impl<'a> Scaled<'a> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         let n = p.z.len();
         let g = DVector::from_fn(n, |i, _| d.gradient[i] * self.sc[i]);
-        let jac = DMatrix::from_fn(d.c.len(), n, |j, i| d.jacobian[j][i] * self.sc[i]);
-        if g.iter().chain(jac.iter()).any(|v| !v.is_finite()) {
+        let mut jac = d.jacobian;
+        let m = jac.nrows();
+        // column-major: one slice of m entries per variable
+        for (column, s) in jac.as_mut_slice().chunks_exact_mut(m.max(1)).zip(&self.sc) {
+            column.iter_mut().for_each(|v| *v *= s);
+        }
+        if !(g.iter().all(|v| v.is_finite()) && jac.as_slice().iter().all(|v| v.is_finite())) {
             return Err(not_finite());
         }
         Ok((g, jac))
@@ -580,9 +585,8 @@ impl State {
     /// What the quadratic model predicts for the step `p` at the current merit weight.
     fn model(&self, p: &DVector<f64>) -> Model {
         let c = &self.cur.c;
-        let model_viol: f64 = (0..c.len())
-            .map(|j| (c[j] + self.jac.row(j).dot(&p.transpose())).max(0.0))
-            .sum();
+        let jp = &self.jac * p;
+        let model_viol: f64 = c.iter().zip(&jp).map(|(cj, d)| (cj + d).max(0.0)).sum();
         let pred = self.merit_rho * l1_violation(c)
             - (self.g.dot(p) + 0.5 * p.dot(&(&self.b * p)) + self.merit_rho * model_viol);
         Model {
