@@ -449,9 +449,9 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
     let v = json(&["simulate", "--plan", plan.to_str().unwrap(), "--json"]);
     let e = v["final_error_mm"].as_f64().unwrap();
     // At matched friction the plan lands closer than the forward model says it would in a
-    // world 5 % off (its own sensitivity, 2.68-2.93 mm): MuJoCo's pads slide within 2 % of
-    // μ_true (tests/testbed.rs). Measured 1.26 mm with T1 on a control tick, 2.59 mm at the
-    // worst phase of T1 within a tick (docs/scenarios.md, "Control ticks").
+    // world 5 % off (its own sensitivity, 2.68-2.93 mm): the testbed's friction is within 2 %
+    // of μ_true's (tests/testbed.rs). Measured 0.56 mm with T1 on a control tick, 1.97 mm at
+    // the worst phase of T1 within a tick (docs/scenarios.md, "Control ticks").
     let sens = &planned["sensitivity"];
     let band = sens["mu_minus"]["error_mm"]
         .as_f64()

@@ -50,8 +50,8 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     // friction error; after that each correction misses by the same error's share of its
     // smaller slide, plus MuJoCo's millimetre-level scatter — whether that ends within 1 mm
     // in 3 iterations is not robust (planner and testbed changes at round-off level have moved
-    // it between 9.49 -> 0.48 and 12.17 -> 1.43 -> 3.39 mm; measured 10.70 -> 0.65 mm), so it
-    // is reported, not asserted.
+    // it between 9.49 -> 0.48 and 12.17 -> 1.43 -> 3.39 mm; measured 12.11 -> 1.25 -> 0.46 mm),
+    // so it is reported, not asserted.
     let s = scenario("repos-none.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(
@@ -59,10 +59,10 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
             .iter()
             .all(|i| i.mu_plan == 0.16 && i.mu_estimate == 0.16)
     );
-    // the first miss: the plan's μ-sensitivity times MuJoCo's friction error (μ_eff within
-    // 2 % of μ_true = 0.15, tests/testbed.rs), to first order; the response is curved (μ ∓ 5 %
-    // gives 10.4 / 8.6 mm against 9.5 mm linearized), hence ±20 %. Measured: 10.70 mm in
-    // 6.7 .. 18.5 mm.
+    // the first miss: the plan's μ-sensitivity times the friction error, μ_plan against
+    // μ_true = 0.15 within the testbed's 2 % (tests/testbed.rs), to first order; the response
+    // is curved (μ ∓ 5 % gives 10.4 / 8.6 mm against 9.5 mm linearized), hence ±20 %.
+    // Measured: 12.11 mm in 6.7 .. 18.5 mm.
     let p = plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let per_mu_mm = 1e3 * d[0].hypot(d[1]);
@@ -79,10 +79,11 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
 
 #[test]
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
-    // Measured: 2.46 mm (0.46°), then 0.08 mm, with T₁ on a control tick; 3.45 mm (1.16°)
-    // with the same plan's T₁ 0.3 of a tick past one (tests/testbed.rs). MuJoCo's pads slide
-    // within 2 % of μ_true (tests/testbed.rs), and the plan's final grasp moves by |∂r/∂μ| per
-    // unit μ (its own forward-model sensitivity): 2 % of μ is 3.8 mm for this plan.
+    // Measured: 1.47 mm (0.23°), then 0.01 mm, with T₁ on a control tick; 2.51 mm (0.93°)
+    // with the same plan's T₁ 0.3 of a tick past one (scripts/tick-phase.py). The testbed's
+    // friction is within 2 % of μ_true's (tests/testbed.rs), and the plan's final grasp moves
+    // by |∂r/∂μ| per unit μ (its own forward-model sensitivity): 2 % of μ is 3.8 mm for this
+    // plan.
     let s = scenario("matched.toml");
     let r = run(&s, &mut ()).unwrap();
     assert!(r.success && r.iterations.len() <= 3, "{r:#?}");

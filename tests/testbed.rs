@@ -209,9 +209,8 @@ fn sliding_friction_matches_mu_true_in_every_direction() {
 fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_explains() {
     // At the paper's 500 Hz, with the plan's samples aligned so that T₁ falls on a control
     // tick (`align_slide_start`, the default). A 2 ms tick smears an acceleration jump inside
-    // it, which moves the slip onset: the same plan with T₁ 0.3 of a tick past one misses by
-    // 3.45 mm / 1.16°, beyond this test's bound; shifted through a whole tick the miss runs
-    // 2.47-3.45 mm / 0.47-1.24°, least with T₁ on the tick (`python3 scripts/tick-phase.py`,
+    // it, which moves the slip onset: shifted through a whole tick the same plan's miss runs
+    // 1.47-2.51 mm / 0.23-1.01°, least with T₁ on the tick (`python3 scripts/tick-phase.py`,
     // docs/scenarios.md, "Control ticks"). This test prints its figures: `cargo test --release --test testbed one_shot --
     // --nocapture`.
     let req = PlanRequest::section_ix_a();
