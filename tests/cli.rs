@@ -511,6 +511,8 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
         ("--timestep", "1e-7", "[0.00001, 0.001]"),
         ("--control-rate", "1e-3", "[100, 100000]"),
         ("--mu-true", "1e9", "[0.001, 10]"),
+        ("--press-damping", "-1", "[0, 100]"),
+        ("--press-damping", "1e3", "[0, 100]"),
     ] {
         let (code, _, err) = run(&["simulate", "--plan", plan.to_str().unwrap(), flag, value]);
         assert_eq!(code, 2, "{err}");

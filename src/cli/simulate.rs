@@ -86,6 +86,8 @@ pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
     crate::error::check::non_negative("vision-mm", args.vision_mm)?;
     let (lo, hi) = crate::planning::RATE_RANGE;
     crate::error::check::within("control-rate", args.control_rate, lo, hi)?;
+    let max = crate::simulation::PRESS_DAMPING_MAX;
+    crate::error::check::within("press-damping", args.press_damping, 0.0, max)?;
     if let Some(out) = &args.out {
         refuse_overwrite(out, args.force)?;
     }
