@@ -278,6 +278,7 @@ fn iterate(
                 continue;
             }
         };
+        st.qp_rows.clone_from(&qp.active_rows);
         if trace {
             st.trace(iterations, &qp, active.len());
         }
@@ -466,6 +467,8 @@ struct State {
     least_violating: Point,
     /// The violation at the last `abandon_stall` + 1 iterations, oldest first.
     window: VecDeque<f64>,
+    /// The last subproblem's active rows, the next one's starting working set.
+    qp_rows: Vec<QpRow>,
 }
 
 impl State {
@@ -489,6 +492,7 @@ impl State {
             recent: VecDeque::with_capacity(opts.nonmonotone + 1),
             best_feasible: None,
             window: VecDeque::with_capacity(opts.abandon_stall + 2),
+            qp_rows: Vec::new(),
         }
     }
 
@@ -528,6 +532,7 @@ impl State {
             &self.cur.z,
             &sp.lb,
             &sp.ub,
+            &self.qp_rows,
         )
     }
 
@@ -775,8 +780,24 @@ fn damped_bfgs(b: &mut DMatrix<f64>, s: &DVector<f64>, mut y: DVector<f64>) {
     }
 }
 
+/// A row of the SQP's subproblem by what it constrains, across subproblems whose rows are
+/// numbered differently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum QpRow {
+    /// The linearised constraint j.
+    Constraint(usize),
+    /// The elastic slack of constraint j, t ≥ 0.
+    Slack(usize),
+    /// The region's upper bound on variable i.
+    Upper(usize),
+    /// Its lower bound.
+    Lower(usize),
+}
+
 struct QpSolution {
     step: DVector<f64>,
+    /// The rows with positive multipliers.
+    active_rows: Vec<QpRow>,
     multipliers: Vec<f64>,
     /// Σ t: how much of the linearised violation the QP could not remove.
     slack: f64,
@@ -794,6 +815,7 @@ fn solve_qp(
     z: &DVector<f64>,
     lb: &DVector<f64>,
     ub: &DVector<f64>,
+    warm: &[QpRow],
 ) -> Result<QpSolution> {
     let n = g.len();
     let ma = active.len();
@@ -833,8 +855,29 @@ fn solve_qp(
         a[(r0 + 2 * i + 1, i)] = -1.0;
         rhs[r0 + 2 * i + 1] = -lo;
     }
-    let (x, z) = super::qp::solve(&DenseQp { p, q, a, b: rhs })?;
+    let row_of = |r: usize| -> QpRow {
+        if r < ma {
+            QpRow::Constraint(active[r])
+        } else if r < r0 {
+            QpRow::Slack(active[elastic[r - ma]])
+        } else if (r - r0).is_multiple_of(2) {
+            QpRow::Upper((r - r0) / 2)
+        } else {
+            QpRow::Lower((r - r0) / 2)
+        }
+    };
+    let index_of = |w: QpRow| -> Option<usize> {
+        match w {
+            QpRow::Constraint(j) => active.iter().position(|&a| a == j),
+            QpRow::Slack(j) => elastic.iter().position(|&k| active[k] == j).map(|e| ma + e),
+            QpRow::Upper(i) => (i < n).then_some(r0 + 2 * i),
+            QpRow::Lower(i) => (i < n).then_some(r0 + 2 * i + 1),
+        }
+    };
+    let warm_rows: Vec<usize> = warm.iter().filter_map(|&w| index_of(w)).collect();
+    let (x, z) = super::qp::solve(&DenseQp { p, q, a, b: rhs }, &warm_rows)?;
     Ok(QpSolution {
+        active_rows: (0..z.len()).filter(|&r| z[r] > 0.0).map(row_of).collect(),
         step: DVector::from_iterator(n, x[..n].iter().copied()),
         multipliers: z[..ma].to_vec(),
         slack: x[n..].iter().map(|t| t.max(0.0)).sum(),

@@ -74,11 +74,12 @@
 //! slacks' `t ≥ 0`; without them the minimum would put each at `−ρ/ε`) already in the
 //! working set. It factorizes them in turn and computes the equality-constrained minimum;
 //! rows with negative multipliers are dropped, most negative first, until the pair is dual
-//! feasible. Starting each subproblem instead from the previous one's active rows (where
-//! the shapes match; the SQP's rows are renumbered as its active constraints change) saved
-//! a third of the steps on the survey's subproblems but under a tenth of the time (the
-//! factorization and the primal steps are much of it), so the SQP starts every subproblem
-//! this way, cold.
+//! feasible. The SQP adds the previous subproblem's active rows (those of positive
+//! multipliers, matched by what they constrain: its rows are renumbered as its active
+//! constraints change) to that set, each that is independent of the rows already in
+//! ([`solve_from`]); the same drop of negative multipliers makes the pair dual feasible, and
+//! should the warm solve fail, the subproblem is solved again from the cold set. On §IX-A
+//! the subproblems' instructions fall from 32.8 M to 21.2 M (docs/speed.md).
 // the loops walk several parallel arrays (rows, flags, factor columns) by one index
 #![allow(clippy::needless_range_loop)]
 
@@ -361,11 +362,17 @@ fn amax(v: &[f64]) -> f64 {
 
 /// Solves `qp`.
 pub(crate) fn solve(qp: &DenseQp) -> Result<Solution> {
-    solve_limited(qp, 5 * (qp.q.len() + qp.b.len()) + 100)
+    solve_from(qp, &[])
 }
 
-/// [`solve`] with at most `limit` steps.
-pub(crate) fn solve_limited(qp: &DenseQp, limit: usize) -> Result<Solution> {
+/// [`solve`] with the rows `warm` (a previous subproblem's active rows) added to the starting
+/// working set where they are independent of it.
+pub(crate) fn solve_from(qp: &DenseQp, warm: &[usize]) -> Result<Solution> {
+    solve_limited(qp, 5 * (qp.q.len() + qp.b.len()) + 100, warm)
+}
+
+/// [`solve_from`] with at most `limit` steps.
+pub(crate) fn solve_limited(qp: &DenseQp, limit: usize, warm: &[usize]) -> Result<Solution> {
     let fail = |status: String| Error::SolverFailed {
         solver: SOLVER,
         status,
@@ -408,6 +415,7 @@ pub(crate) fn solve_limited(qp: &DenseQp, limit: usize) -> Result<Solution> {
     let beta_of = |f: &Factors| -> Vec<f64> { f.active.iter().map(|&j| rows.beta[j]).collect() };
 
     start_working_set(&mut f, &rows, g_qp, &p_s, &mut in_set, &mut d);
+    add_independent(&mut f, &rows, warm, &mut in_set, &mut d);
     // proximal rounds: round k minimizes ½xᵀPx + qᵀx + ½ε‖x − x_(k−1)‖² (x₀ = 0; the same
     // factors of G, gradient q − εx_(k−1)) from the previous round's working set, until the
     // residual ε(x_k − x_(k−1)) of P's stationarity is at rounding level
@@ -535,8 +543,21 @@ fn start_working_set(
             }
         })
         .collect();
-    for &p in &pushed {
-        if in_set[p] || f.qa() == n {
+    add_independent(f, rows, &pushed, in_set, d);
+}
+
+/// Adds the rows `rows_in` to the working set in turn, each that is independent of those
+/// already in.
+fn add_independent(
+    f: &mut Factors,
+    rows: &Rows,
+    rows_in: &[usize],
+    in_set: &mut [bool],
+    d: &mut [f64],
+) {
+    let n = d.len();
+    for &p in rows_in {
+        if p >= in_set.len() || in_set[p] || rows.norm[p] == 0.0 || f.qa() == n {
             continue;
         }
         f.project(rows, p, d);

@@ -52,11 +52,17 @@ fn csc(m: &DMatrix<f64>, upper: bool) -> clarabel::algebra::CscMatrix<f64> {
     clarabel::algebra::CscMatrix::new(m.nrows(), m.ncols(), colptr, rows, vals)
 }
 
-/// The solution `x` and the rows' multipliers `z`.
-pub(crate) fn solve(qp: &DenseQp) -> Result<(Vec<f64>, Vec<f64>)> {
+/// The solution `x` and the rows' multipliers `z`: by the active-set solver started with the
+/// rows `warm` (the previous subproblem's active rows; cold should that fail), else clarabel.
+pub(crate) fn solve(qp: &DenseQp, warm: &[usize]) -> Result<(Vec<f64>, Vec<f64>)> {
     #[cfg(test)]
-    tests::record(qp);
-    match active_set::solve(qp) {
+    tests::record(qp, warm);
+    let warm_solve = if warm.is_empty() {
+        None
+    } else {
+        active_set::solve_from(qp, warm).ok()
+    };
+    match warm_solve.map_or_else(|| active_set::solve(qp), Ok) {
         Ok(s) => Ok((s.x, s.z)),
         Err(_) => solve_clarabel(qp),
     }
@@ -87,15 +93,18 @@ mod tests {
     use rayon::prelude::*;
     use std::cell::RefCell;
 
+    /// Subproblems with the warm rows they were given.
+    type Recorded = Vec<(DenseQp, Vec<usize>)>;
+
     thread_local! {
         /// The subproblems [`solve`] is given on this thread while `Some`.
-        static RECORDED: RefCell<Option<Vec<DenseQp>>> = const { RefCell::new(None) };
+        static RECORDED: RefCell<Option<Recorded>> = const { RefCell::new(None) };
     }
 
-    pub(super) fn record(qp: &DenseQp) {
+    pub(super) fn record(qp: &DenseQp, warm: &[usize]) {
         RECORDED.with(|r| {
             if let Some(v) = r.borrow_mut().as_mut() {
-                v.push(qp.clone());
+                v.push((qp.clone(), warm.to_vec()));
             }
         });
     }
@@ -286,6 +295,24 @@ mod tests {
         }
     }
 
+    /// Asserts that the solve started from the rows `warm` is, where it succeeds ([`solve`]
+    /// falls back to a cold one otherwise), a KKT point to 1e-8 whose objective is the cold
+    /// solve's to 1e-8 of the objective's scale. Returns whether it succeeded.
+    fn assert_warm_agrees(qp: &DenseQp, warm: &[usize], what: &str) -> bool {
+        let Ok(w) = active_set::solve_from(qp, warm) else {
+            return false;
+        };
+        let (r, f, f_scale) = kkt(qp, &w.x, &w.z);
+        for k in 0..4 {
+            assert!(r[k] <= 1e-8, "{what}: warm {} {:e}", NAMES[k], r[k]);
+        }
+        let cold = active_set::solve(qp).unwrap_or_else(|e| panic!("{what}: {e}"));
+        let (_, fc, fc_scale) = kkt(qp, &cold.x, &cold.z);
+        let rel = (f - fc).abs() / f_scale.max(fc_scale);
+        assert!(rel <= 1e-8, "{what}: warm objective {f:e}, cold {fc:e}");
+        true
+    }
+
     /// Reads QPs written as: n and m as little-endian u64, then P (n × n), q, A (m × n), b,
     /// column-major f64; one after another.
     fn read_qps(bytes: &[u8]) -> Vec<DenseQp> {
@@ -347,11 +374,11 @@ mod tests {
     fn the_step_limit_ends_a_solve_with_an_error() {
         let qp = degenerate_subproblem();
         let steps = active_set::solve(&qp).unwrap().iterations;
-        let e = active_set::solve_limited(&qp, steps - 1)
+        let e = active_set::solve_limited(&qp, steps - 1, &[])
             .err()
             .expect("a limit");
         assert!(e.to_string().contains("steps"), "{e}");
-        assert!(active_set::solve_limited(&qp, steps).is_ok());
+        assert!(active_set::solve_limited(&qp, steps, &[]).is_ok());
     }
 
     #[test]
@@ -401,7 +428,7 @@ mod tests {
     /// of [`read_qps`]).
     #[test]
     fn the_survey_subproblems_are_solved_as_clarabel_solves_them() {
-        let qps: Vec<Vec<DenseQp>> = SURVEY
+        let qps: Vec<Recorded> = SURVEY
             .par_iter()
             .map(|&(init, goal, mu)| {
                 let pool = rayon::ThreadPoolBuilder::new()
@@ -426,23 +453,39 @@ mod tests {
                 })
             })
             .collect();
-        let all: Vec<(usize, usize, &DenseQp)> = qps
+        let all: Vec<(usize, usize, &DenseQp, &[usize])> = qps
             .iter()
             .enumerate()
-            .flat_map(|(c, v)| v.iter().enumerate().map(move |(k, qp)| (c, k, qp)))
+            .flat_map(|(c, v)| {
+                v.iter()
+                    .enumerate()
+                    .map(move |(k, (qp, warm))| (c, k, qp, warm.as_slice()))
+            })
             .collect();
         assert!(all.len() > 64 * 20, "{} subproblems", all.len());
         if let Ok(path) = std::env::var("SLIDEGRASP_QP_DUMP") {
             let mut out = Vec::new();
-            for (_, _, qp) in &all {
+            for (_, _, qp, _) in &all {
                 write_qp(qp, &mut out);
             }
             std::fs::write(path, out).unwrap();
         }
         let solved = all
             .par_iter()
-            .filter(|&&(c, k, qp)| assert_agree(qp, &format!("case {c}, subproblem {k}")))
+            .filter(|&&(c, k, qp, _)| assert_agree(qp, &format!("case {c}, subproblem {k}")))
             .count();
+        let warm: Vec<_> = all.iter().filter(|s| !s.3.is_empty()).collect();
+        let warm_solved = warm
+            .par_iter()
+            .filter(|&&&(c, k, qp, rows)| {
+                assert_warm_agrees(qp, rows, &format!("case {c}, subproblem {k}"))
+            })
+            .count();
+        assert!(
+            warm_solved as f64 >= 0.95 * warm.len() as f64,
+            "the warm start solved {warm_solved} of {}",
+            warm.len()
+        );
         // clarabel stops short on ~2.6 % of them (badly conditioned models); most it solves
         assert!(
             solved as f64 >= 0.95 * all.len() as f64,
