@@ -8,9 +8,9 @@
 //! `A = R⁻¹ A_m R⁻ᵀ` (eq. 52).
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::params::{Finger, PinchParams};
+use super::params::{Finger, PinchParams, gamma_within};
 use crate::dynamics::GraspModel;
-use crate::error::{Error, Result, check};
+use crate::error::Result;
 use crate::friction::{
     Contact, EllipsoidLs, GraspLimitSurface, ellipsoid_gamma, transform_wrench_to_body, wrench_map,
 };
@@ -19,8 +19,13 @@ use crate::friction::{
 pub fn kappa(params: &PinchParams, finger: Finger, gamma: f64) -> f64 {
     match finger {
         Finger::One => 0.0,
-        Finger::Two => -params.f_g() * gamma / params.f_n2(),
+        Finger::Two => kappa2(params.f_g(), params.f_n2(), gamma),
     }
+}
+
+/// Finger 2's `κ(γ) = −f_g γ / f_N2` (eq. 48) from `f_g` and `f_N2`.
+fn kappa2(f_g: f64, f_n2: f64, gamma: f64) -> f64 {
+    -f_g * gamma / f_n2
 }
 
 /// `A_m` (eq. 50): the pad limit surface in 𝓕′ (y′ from the CM towards the pad centre).
@@ -166,15 +171,8 @@ impl PinchGrasp {
 
     /// γ = |r_f|, checked against γ_max, and finger 2's κ(γ) (eq. 48).
     fn shear(&self, r_f: &Vector2<f64>) -> Result<(f64, f64)> {
-        let gamma = r_f.norm();
-        check::non_negative("gamma", gamma)?;
-        if gamma > self.gamma_max {
-            return Err(Error::GammaBeyondMax {
-                gamma,
-                gamma_max: self.gamma_max,
-            });
-        }
-        Ok((gamma, -self.f_g * gamma / self.f_n2))
+        let gamma = gamma_within(r_f.norm(), self.gamma_max)?;
+        Ok((gamma, kappa2(self.f_g, self.f_n2, gamma)))
     }
 }
 

@@ -186,11 +186,15 @@ impl PinchParams {
 
     /// Errors unless `0 ≤ γ ≤ γ_max`.
     pub fn check_gamma(&self, gamma: f64) -> Result<f64> {
-        check::non_negative("gamma", gamma)?;
-        let gamma_max = self.gamma_max();
-        if gamma > gamma_max {
-            return Err(Error::GammaBeyondMax { gamma, gamma_max });
-        }
-        Ok(gamma)
+        gamma_within(gamma, self.gamma_max())
     }
+}
+
+/// [`PinchParams::check_gamma`] against a known `gamma_max` (a model that keeps it).
+pub(crate) fn gamma_within(gamma: f64, gamma_max: f64) -> Result<f64> {
+    check::non_negative("gamma", gamma)?;
+    if gamma > gamma_max {
+        return Err(Error::GammaBeyondMax { gamma, gamma_max });
+    }
+    Ok(gamma)
 }
