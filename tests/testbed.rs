@@ -7,7 +7,8 @@ use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 use slidegrasp::planning::{Phase, PlanRequest, plan};
 use slidegrasp::simulation::{
-    ExecutionOptions, JointReference, KEYFRAME_Q, RefPoint, Testbed, TestbedParams, execute,
+    ExecutionOptions, ExecutionReport, Integrator, JointReference, KEYFRAME_Q, RefPoint, Testbed,
+    TestbedParams, execute,
 };
 
 const Q: [f64; 3] = KEYFRAME_Q;
@@ -206,13 +207,10 @@ fn sliding_friction_matches_mu_true_in_every_direction() {
 }
 
 #[test]
-fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_explains() {
+fn one_shot_section_ix_a_with_exact_friction_slides_as_planned() {
     // At the paper's 500 Hz, with the plan's samples aligned so that T₁ falls on a control
-    // tick (`align_slide_start`, the default). A 2 ms tick smears an acceleration jump inside
-    // it, which moves the slip onset: shifted through a whole tick the same plan's miss runs
-    // 1.47-2.51 mm / 0.23-1.01°, least with T₁ on the tick (`python3 scripts/tick-phase.py`,
-    // docs/scenarios.md, "Control ticks"). This test prints its figures: `cargo test --release --test testbed one_shot --
-    // --nocapture`.
+    // tick (`align_slide_start`, the default). This test prints its figures: `cargo test
+    // --release --test testbed one_shot -- --nocapture`.
     let req = PlanRequest::section_ix_a();
     let p = plan(&req).unwrap();
     let reference = JointReference::from_plan(&p);
@@ -220,16 +218,13 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
     let opts = ExecutionOptions::default();
     let rep = execute(&mut tb, &reference, &opts).unwrap();
     eprintln!(
-        "one shot at 500 Hz: {:.2} mm / {:.2} deg",
-        rep.final_error_mm, rep.final_error_deg
+        "one shot at 500 Hz, rk4: {:.2} mm / {:.2} deg, slides {:.2} of {:.2} mm",
+        rep.final_error_mm, rep.final_error_deg, rep.slide_mm[0], rep.slide_mm[1]
     );
-    // One shot at μ_true = μ_plan misses by what a friction error of 2 % explains: the pads
-    // slide with μ_true against their normal forces, and those stay within 2.5 % of the
-    // model's (the test above), and the plan's final grasp moves by |∂r/∂μ| per unit μ (its
-    // own sensitivity, from the forward model). So the miss is at most that 2 %, and lies
-    // along ∂r/∂μ: a friction-like error (the default pads meet A(γ) within 1° in every
-    // steady slip, see identify-ls). Measured on the current plan: 1.47 mm / 0.23° against
-    // bounds of 3.8 mm / 0.72°.
+    // One shot at μ_true = μ_plan misses by less than a friction error of 2 % explains: the
+    // pads slide with μ_true against normal forces within 2.5 % of the model's (the test
+    // above), and the plan's final grasp moves by |∂r/∂μ| per unit μ (its own sensitivity,
+    // from the forward model).
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let d_xy = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let bound_mm = 1e3 * d_xy * 0.02 * req.params.mu;
@@ -240,14 +235,24 @@ fn one_shot_section_ix_a_with_exact_friction_misses_by_what_mujocos_friction_exp
         rep.final_error_mm,
         rep.final_error_deg
     );
-    let miss = [
-        rep.final_r_b[0] - req.r_goal.x,
-        rep.final_r_b[1] - req.r_goal.y,
-    ];
-    let along = (miss[0] * d[0] + miss[1] * d[1]) / (miss[0].hypot(miss[1]) * d_xy);
+    // RK4 integrates the slide to the plan's length within 1 % (a first-order step lags the
+    // friction that turns within it: `implicitfast` at the same 1 ms falls > 4 % short)
+    let short = |r: &ExecutionReport| 1.0 - r.slide_mm[0] / r.slide_mm[1];
+    assert!(short(&rep).abs() < 0.01, "slides {:?} mm", rep.slide_mm);
+    let mut euler = Testbed::new(&TestbedParams {
+        integrator: Integrator::Implicitfast,
+        ..TestbedParams::default()
+    })
+    .unwrap();
+    let first_order = execute(&mut euler, &reference, &opts).unwrap();
+    eprintln!(
+        "implicitfast: {:.2} mm, slides {:.2} mm",
+        first_order.final_error_mm, first_order.slide_mm[0]
+    );
     assert!(
-        along.abs() > 0.8,
-        "miss not along d r / d mu: cos = {along}"
+        short(&first_order) > 0.04,
+        "slides {:?} mm",
+        first_order.slide_mm
     );
     // the hand follows the plan to a fraction of a millimetre
     assert!(

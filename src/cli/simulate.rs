@@ -7,7 +7,8 @@ use serde_json::json;
 
 use super::{CliError, Report};
 use crate::simulation::{
-    ExecutionOptions, JointReference, KEYFRAME_Q, PadModel, Testbed, TestbedParams, execute,
+    ExecutionOptions, Integrator, JointReference, KEYFRAME_Q, PadModel, Testbed, TestbedParams,
+    execute,
 };
 
 /// Arguments of `simulate`.
@@ -36,6 +37,9 @@ pub struct SimulateArgs {
     /// MuJoCo time step (s; at most 0.001).
     #[arg(long, default_value_t = 0.001)]
     pub timestep: f64,
+    /// MuJoCo's integrator of the simulated world.
+    #[arg(long, value_enum, default_value_t = Integrator::default())]
+    pub integrator: Integrator,
     /// Viscous damping of the top pad's press slide (N·s/m; docs/testbed.md, "The press
     /// slide").
     #[arg(long = "press-damping", default_value_t = crate::simulation::PRESS_DAMPING)]
@@ -98,6 +102,7 @@ pub(super) fn run(args: &SimulateArgs) -> Result<Report, CliError> {
         mu_true: args.mu_true,
         pad_model: args.pad_model,
         timestep: args.timestep,
+        integrator: args.integrator,
         press_damping: args.press_damping,
         ..TestbedParams::default()
     };
@@ -214,6 +219,9 @@ pub struct IdentifyArgs {
     /// MuJoCo step of the simulated world (s).
     #[arg(long, default_value_t = 0.001)]
     pub timestep: f64,
+    /// MuJoCo's integrator of the simulated world.
+    #[arg(long, value_enum, default_value_t = Integrator::default())]
+    pub integrator: Integrator,
     /// Time constant of the probe's velocity servo (s), 0.001-0.05; the plate lags its
     /// commanded twist by τ M⁻¹ f, and each probe is compared at the twist it realized.
     #[arg(long = "servo-tau", default_value_t = 0.002)]
@@ -234,6 +242,7 @@ pub(super) fn run_identify(args: &IdentifyArgs) -> Result<Report, CliError> {
         noslip_iterations: args.noslip,
         impratio: args.impratio,
         timestep: args.timestep,
+        integrator: args.integrator,
         ..TestbedParams::default()
     };
     let opts = crate::simulation::ProbeOptions {

@@ -15,7 +15,8 @@
 //! max_iterations = 3
 //! tolerance_mm = 1.0
 //! tolerance_deg = 1.0
-//! estimator = "slip" # or "none" (the paper's loop)
+//! estimator = "slip" # or "none" (the paper's loop), "contact" (μ and the torsion c learned)
+//! c_sigma = 0.1      # 0.01-1: "contact"'s prior, c within this relative σ of the last c
 //! best_effort = true # no plan to the goal: plan the nearest reachable grasp on the way
 //! [noise]
 //! vision_mm = 0.0    # σ of the grasp measurement (mm; the angle gets σ/10 in degrees)
@@ -26,6 +27,7 @@
 //! [simulation]
 //! pad_model = "sheared-sphere"  # or "soft-sphere", "patch" (7 points per pad), "pressure-patch" (docs/testbed.md)
 //! timestep = 0.001
+//! integrator = "rk4"  # or "implicitfast" (docs/testbed.md, "The integrator")
 //! press_damping = 0.0  # N s/m on the top pad's press slide (docs/testbed.md, "The press slide")
 //! kp = 2500.0
 //! kd = 100.0
@@ -74,7 +76,7 @@ use crate::feedback::{
 };
 use crate::pinch::PinchParams;
 use crate::planning::{Objective, PlanRequest, PlannerOptions};
-use crate::simulation::{ExecutionOptions, PadModel};
+use crate::simulation::{ExecutionOptions, Integrator, PadModel};
 
 /// How μ is updated between iterations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -84,6 +86,9 @@ pub enum Estimator {
     None,
     /// Fit μ to the observed slip (the forward model driven by the executed hand motion).
     Slip,
+    /// Fit μ and the pads' torsional constant c to the observed slip, and plan the next shot
+    /// with both (the contact model learned from the slides, `super::learn`).
+    Contact,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -137,6 +142,7 @@ struct LoopSection {
     tolerance_mm: f64,
     tolerance_deg: f64,
     estimator: Estimator,
+    c_sigma: f64,
     best_effort: bool,
 }
 
@@ -147,6 +153,7 @@ impl Default for LoopSection {
             tolerance_mm: 1.0,
             tolerance_deg: 1.0,
             estimator: Estimator::Slip,
+            c_sigma: 0.1,
             best_effort: true,
         }
     }
@@ -181,6 +188,7 @@ impl Default for PlannerSection {
 struct SimulationSection {
     pad_model: PadModel,
     timestep: f64,
+    integrator: Integrator,
     press_damping: f64,
     kp: f64,
     kd: f64,
@@ -193,6 +201,7 @@ impl Default for SimulationSection {
         Self {
             pad_model: PadModel::default(),
             timestep: 0.001,
+            integrator: Integrator::default(),
             press_damping: crate::simulation::PRESS_DAMPING,
             kp: 2500.0,
             kd: 100.0,
@@ -432,6 +441,8 @@ pub struct Scenario {
     pub tolerance_deg: f64,
     /// μ update rule.
     pub estimator: Estimator,
+    /// [`Estimator::Contact`]'s prior: the relative σ of c about the c last planned with.
+    pub c_sigma: f64,
     /// The relative error of μ the loop guards against ([`FirstShot`]).
     pub uncertainty: f64,
     /// How the guard plans.
@@ -452,6 +463,8 @@ pub struct Scenario {
     pub rate: f64,
     /// Simulation step (s).
     pub timestep: f64,
+    /// MuJoCo's integrator of the simulated world.
+    pub integrator: Integrator,
     /// Pad contact model of the simulated world.
     pub pad_model: PadModel,
     /// Viscous damping of the top pad's press slide (N·s/m).
@@ -529,6 +542,7 @@ impl File {
         }
         check::positive("loop.tolerance_mm", self.loop_.tolerance_mm)?;
         check::positive("loop.tolerance_deg", self.loop_.tolerance_deg)?;
+        check::within("loop.c_sigma", self.loop_.c_sigma, 0.01, 1.0)?;
         check::non_negative("noise.vision_mm", self.noise.vision_mm)?;
         check::non_negative("planner.margin", self.planner.margin)?;
         if self.planner.margin >= 1.0 {
@@ -805,6 +819,7 @@ impl Scenario {
             tolerance_mm: f.loop_.tolerance_mm,
             tolerance_deg: f.loop_.tolerance_deg,
             estimator: f.loop_.estimator,
+            c_sigma: f.loop_.c_sigma,
             uncertainty: f.friction.uncertainty,
             first_shot: f.friction.first_shot,
             best_effort: f.loop_.best_effort,
@@ -822,6 +837,7 @@ impl Scenario {
             margin: f.planner.margin,
             rate: f.planner.rate,
             timestep: f.simulation.timestep,
+            integrator: f.simulation.integrator,
             pad_model: f.simulation.pad_model,
             press_damping: f.simulation.press_damping,
             gains: [f.simulation.kp, f.simulation.kd],

@@ -23,6 +23,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::learn::{TorsionPrior, fit_mu_c};
 use crate::dynamics::{
     HandTrajectory, IntegratorOptions, SampledHand, simulate, sticking_wrench, wrap_angle,
 };
@@ -36,6 +37,10 @@ pub struct MuEstimate {
     pub mu: f64,
     /// The best-fitting μ (or 1.25 μ* without slip).
     pub fit: f64,
+    /// The fitted torsional constant c (eq. 44) when the contact model was learned and the
+    /// fit is trusted ([`estimate_contact`]); `None` for the μ-only fit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c: Option<f64>,
     /// Whether the fit explains at least three quarters of the deviation: the cost of the
     /// residual is at most a quarter of both the observed miss of the plan (`r_obs` against
     /// `r_planned`) and the model's miss at the previous μ under the executed motion. A fit
@@ -66,27 +71,8 @@ pub fn estimate_mu(
     mu_prev: f64,
 ) -> Result<MuEstimate> {
     check::positive("mu_prev", mu_prev)?;
-    let opts = IntegratorOptions {
-        step: 5e-4,
-        sample_interval: 1.0,
-    };
-    let evaluations = AtomicUsize::new(0);
-    let final_at = |mu: f64| -> Option<Vector3<f64>> {
-        evaluations.fetch_add(1, Ordering::Relaxed);
-        let model = PinchGrasp::new(PinchParams { mu, ..*params }).ok()?;
-        simulate(&model, hand, r0, &opts).ok().map(|s| s.final_r_b)
-    };
-    // the signed misfit (Δx/1 mm, Δy/1 mm, Δθ/1°) of r against target, and its (mm, deg)
-    let signed = |r: &Vector3<f64>, target: &Vector3<f64>| {
-        Vector3::new(
-            1e3 * (r.x - target.x),
-            1e3 * (r.y - target.y),
-            wrap_angle(r.z - target.z).to_degrees(),
-        )
-    };
-    let misfit = |e: &Vector3<f64>| [e.xy().norm(), e.z.abs()];
-    // e(μ): the model's misfit against the observation, whose squared norm the fit minimises
-    let residual_at = |mu: f64| final_at(mu).map(|r| signed(&r, r_obs));
+    let model = ForwardModel::new(params, hand, r0, r_obs);
+    let residual_at = |mu: f64| model.misfit(mu, params.c);
     let observed = misfit(&signed(r_obs, r0));
     if observed[0] < 0.2 && observed[1] < 0.2 {
         // no slip: the friction the planned motion needs to keep the plate stuck at r0
@@ -96,10 +82,11 @@ pub fn estimate_mu(
         return Ok(MuEstimate {
             mu,
             fit: mu,
+            c: None,
             trusted: true,
             lower_bound: Some(bound),
             residual,
-            evaluations: evaluations.load(Ordering::Relaxed),
+            evaluations: model.evaluations(),
         });
     }
     let grid: Vec<f64> = (0..9)
@@ -112,17 +99,137 @@ pub fn estimate_mu(
         .unwrap_or(0);
     let (fit, e_fit) = gauss_newton(&residual_at, &grid, &scan, best);
     let residual = e_fit.map_or([f64::NAN; 2], |e| misfit(&e));
-    let deviation = signed(r_obs, r_planned).norm();
-    let miss = norm(&residual_at(mu_prev)).min(deviation);
-    let trusted = residual[0].hypot(residual[1]) <= 0.25 * miss; // false for NaN
+    let trusted = explains(&model, mu_prev, params.c, r_planned, residual);
     Ok(MuEstimate {
         mu: if trusted { fit } else { mu_prev },
         fit,
+        c: None,
         trusted,
         lower_bound: None,
         residual,
-        evaluations: evaluations.load(Ordering::Relaxed),
+        evaluations: model.evaluations(),
     })
+}
+
+/// [`estimate_mu`], then, where the plate slid, μ and the torsional constant c fitted together
+/// from there ([`fit_mu_c`]; the prior is the model the plan used, `params.c`, within the
+/// relative σ `c_sigma`): the contact model learned from the slide. The estimate's `c` is the
+/// fitted c when the fit is trusted.
+#[allow(clippy::too_many_arguments)]
+pub fn estimate_contact(
+    params: &PinchParams,
+    hand: &SampledHand,
+    planned: &dyn HandTrajectory,
+    r0: &Vector3<f64>,
+    r_obs: &Vector3<f64>,
+    r_planned: &Vector3<f64>,
+    mu_prev: f64,
+    c_sigma: f64,
+) -> Result<MuEstimate> {
+    let first = estimate_mu(params, hand, planned, r0, r_obs, r_planned, mu_prev)?;
+    if first.lower_bound.is_some() {
+        return Ok(first);
+    }
+    let model = ForwardModel::new(params, hand, r0, r_obs);
+    let prior = TorsionPrior {
+        c: params.c,
+        sigma: c_sigma,
+    };
+    let Some(f) = fit_mu_c(&|mu, c| model.misfit(mu, c), first.fit, prior) else {
+        return Ok(first);
+    };
+    let residual = misfit(&f.e);
+    let trusted = explains(&model, mu_prev, params.c, r_planned, residual);
+    Ok(MuEstimate {
+        mu: if trusted { f.mu } else { mu_prev },
+        fit: f.mu,
+        c: trusted.then_some(f.c),
+        trusted,
+        lower_bound: None,
+        residual,
+        evaluations: first.evaluations + model.evaluations(),
+    })
+}
+
+/// Whether a fit's `residual` explains three quarters of the deviation ([`MuEstimate::trusted`]):
+/// the model's miss at the plan's (μ, c) under the executed motion, or the observed miss of
+/// the plan (`r_obs` against `r_planned`), whichever is smaller.
+fn explains(
+    model: &ForwardModel,
+    mu_prev: f64,
+    c_prev: f64,
+    r_planned: &Vector3<f64>,
+    residual: [f64; 2],
+) -> bool {
+    let deviation = signed(model.r_obs, r_planned).norm();
+    let miss = model
+        .misfit(mu_prev, c_prev)
+        .map_or(f64::INFINITY, |e| e.norm())
+        .min(deviation);
+    residual[0].hypot(residual[1]) <= 0.25 * miss // false for NaN
+}
+
+/// The forward model driven by the executed hand motion from the measured initial grasp, and
+/// the observation it is fitted to; counts its simulations.
+struct ForwardModel<'a> {
+    params: &'a PinchParams,
+    hand: &'a SampledHand,
+    r0: &'a Vector3<f64>,
+    r_obs: &'a Vector3<f64>,
+    evaluations: AtomicUsize,
+}
+
+impl<'a> ForwardModel<'a> {
+    fn new(
+        params: &'a PinchParams,
+        hand: &'a SampledHand,
+        r0: &'a Vector3<f64>,
+        r_obs: &'a Vector3<f64>,
+    ) -> Self {
+        Self {
+            params,
+            hand,
+            r0,
+            r_obs,
+            evaluations: AtomicUsize::new(0),
+        }
+    }
+
+    /// The signed misfit of the model's final grasp at (μ, c) against the observation;
+    /// `None` where the model loses the plate.
+    fn misfit(&self, mu: f64, c: f64) -> Option<Vector3<f64>> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let opts = IntegratorOptions {
+            step: 5e-4,
+            sample_interval: 1.0,
+        };
+        let model = PinchGrasp::new(PinchParams {
+            mu,
+            c,
+            ..*self.params
+        })
+        .ok()?;
+        let r = simulate(&model, self.hand, self.r0, &opts).ok()?.final_r_b;
+        Some(signed(&r, self.r_obs))
+    }
+
+    fn evaluations(&self) -> usize {
+        self.evaluations.load(Ordering::Relaxed)
+    }
+}
+
+/// The signed misfit (Δx/1 mm, Δy/1 mm, Δθ/1°) of `r` against `target`.
+fn signed(r: &Vector3<f64>, target: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        1e3 * (r.x - target.x),
+        1e3 * (r.y - target.y),
+        wrap_angle(r.z - target.z).to_degrees(),
+    )
+}
+
+/// A signed misfit's (mm, deg).
+fn misfit(e: &Vector3<f64>) -> [f64; 2] {
+    [e.xy().norm(), e.z.abs()]
 }
 
 /// The largest friction utilization of the sticking plate at `r0` along the planned hand

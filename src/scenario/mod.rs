@@ -8,13 +8,15 @@
 mod batch;
 mod config;
 mod estimate;
+mod learn;
 mod runner;
 mod survey;
 mod world;
 
 pub use batch::{BatchReport, Spread, fold_batch, run_batch, run_batch_with};
 pub use config::{BatchSettings, Estimator, FirstShot, GUARD_GAMMA, Scenario, SurveySettings};
-pub use estimate::{MuEstimate, estimate_mu};
+pub use estimate::{MuEstimate, estimate_contact, estimate_mu};
+pub use learn::{ContactFit, TorsionPrior, fit_mu_c};
 pub use runner::{
     BestEffort, Guard, IterationRecord, LoopObserver, ScenarioReport, Verdict, run, run_warm,
 };

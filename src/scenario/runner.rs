@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::config::{Estimator, FirstShot, GUARD_GAMMA, Scenario};
-use super::estimate::{MuEstimate, estimate_mu};
+use super::estimate::{MuEstimate, estimate_contact, estimate_mu};
 use crate::arm::Planar3R;
 use crate::dynamics::{grasp_error, grasp_in_degrees};
 use crate::error::{Error, Result};
@@ -40,6 +40,9 @@ pub struct IterationRecord {
     pub mu_estimate: f64,
     /// Its relative uncertainty (the next plan's guard, [`FirstShot`]).
     pub mu_uncertainty: f64,
+    /// The torsional constant c (eq. 44) this iteration planned with: `[gripper] c`, or the
+    /// last one learned ([`Estimator::Contact`]).
+    pub c_model: f64,
     /// How the estimate came about, if estimated.
     pub estimate: Option<MuEstimate>,
     /// Phase durations of the plan (s).
@@ -413,6 +416,8 @@ pub fn run_warm(
     let mut r_meas = s.initial;
     let mut mu = s.mu_plan;
     let mut u = s.uncertainty;
+    // the planner's and the estimator's pinch model: the world's stays as built
+    let mut model = s.clone();
     let mut records: Vec<IterationRecord> = Vec::new();
     let verdict = loop {
         let k = records.len() + 1;
@@ -421,7 +426,7 @@ pub fn run_warm(
         }
         let t0 = Instant::now();
         let warm = starts.get(k - 1);
-        let ip = match plan_iteration(s, &r_meas, (mu, u), k, warm) {
+        let ip = match plan_iteration(&model, &r_meas, (mu, u), k, warm) {
             Ok(p) => p,
             Err(e) if no_plan(&e) => {
                 let mu_at_least = records
@@ -451,7 +456,8 @@ pub fn run_warm(
         let r_final = Vector3::from(exec.final_r_b);
         let r_seen = Vector3::from(exec.measured_final_r_b);
         let t1 = Instant::now();
-        let (mu_estimate, estimate) = estimate(s, &exec, &arm, &p, &r_meas, &r_seen, mu_planned)?;
+        let (mu_estimate, estimate) =
+            estimate(&model, &exec, &arm, &p, &r_meas, &r_seen, mu_planned)?;
         let (mu_estimate, u_next) = update_mu(s, &p, estimate.as_ref(), mu_estimate, (mu, u));
         let estimate_ms = t1.elapsed().as_secs_f64() * 1e3;
         let record = IterationRecord {
@@ -464,6 +470,7 @@ pub fn run_warm(
             error: grasp_error(&r_final, &s.goal),
             mu_estimate,
             mu_uncertainty: u_next,
+            c_model: model.pinch.c,
             estimate,
             t: [p.vars.t1, p.vars.t2, p.vars.t3],
             sqp_iterations: [p.iterations, p.refine_iterations],
@@ -478,6 +485,9 @@ pub fn run_warm(
         observer.iteration(&record, &p, &exec);
         mu = record.mu_estimate;
         u = u_next;
+        if let Some(c) = record.estimate.and_then(|e| e.c) {
+            model.pinch.c = c;
+        }
         records.push(record);
         r_true = r_final;
         r_meas = r_seen;
@@ -571,6 +581,19 @@ fn estimate(
                 r_seen,
                 &p.request.r_goal,
                 mu,
+            )?)
+        }
+        Estimator::Contact => {
+            let hand = exec.executed_hand(arm)?;
+            Some(estimate_contact(
+                &s.pinch,
+                &hand,
+                &p.trajectory(),
+                r_meas,
+                r_seen,
+                &p.request.r_goal,
+                mu,
+                s.c_sigma,
             )?)
         }
     };

@@ -42,6 +42,7 @@ impl Scenario {
             mu_true: self.mu_true,
             arm: self.arm.clone(),
             timestep: self.timestep,
+            integrator: self.integrator,
             pad_model: self.pad_model,
             press_damping: self.press_damping,
             joint_damping: d.joint_damping.map(|c| c * w.damping_scale),

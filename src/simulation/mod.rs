@@ -15,8 +15,8 @@ pub use identify::{
     LsProbe, ProbeOptions, SERVO_TAU_RANGE, identify_limit_surface, identify_limit_surface_with,
 };
 pub use model::{
-    KEYFRAME_Q, PRESS_DAMPING, PRESS_DAMPING_MAX, PRESSURE_PATCH_POINTS, PadModel, TIMESTEP_RANGE,
-    TestbedParams, pressure_patch_points,
+    Integrator, KEYFRAME_Q, PRESS_DAMPING, PRESS_DAMPING_MAX, PRESSURE_PATCH_POINTS, PadModel,
+    TIMESTEP_RANGE, TestbedParams, pressure_patch_points,
 };
 pub use reference::{JointReference, RefPoint};
 pub use testbed::{

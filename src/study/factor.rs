@@ -47,7 +47,7 @@ pub struct Factor {
 }
 
 /// Every factor `study` knows.
-pub const FACTORS: [Factor; 13] = [
+pub const FACTORS: [Factor; 14] = [
     Factor {
         name: "mu_ratio",
         meaning: "the world's mu_true over the planner's first mu_plan",
@@ -104,9 +104,14 @@ pub const FACTORS: [Factor; 13] = [
         domain: Domain::Range(TIMESTEP_RANGE.0, TIMESTEP_RANGE.1),
     },
     Factor {
+        name: "integrator",
+        meaning: "MuJoCo's integrator of the simulated world",
+        domain: Domain::Choice(&["rk4", "implicitfast"]),
+    },
+    Factor {
         name: "estimator",
         meaning: "the loop's mu update between iterations",
-        domain: Domain::Choice(&["none", "slip"]),
+        domain: Domain::Choice(&["none", "slip", "contact"]),
     },
     Factor {
         name: "feedback_mode",
@@ -221,6 +226,7 @@ impl Factor {
             "joint_damping_scale" => world.damping_scale = x,
             "pad_model" => set(table, "simulation.pad_model", Str(name())),
             "timestep" => set(table, "simulation.timestep", Float(x)),
+            "integrator" => set(table, "simulation.integrator", Str(name())),
             "estimator" => set(table, "loop.estimator", Str(name())),
             "feedback_mode" => {
                 let mode = name();
