@@ -1,13 +1,14 @@
 //! The slip estimator inverts the forward model: driven by a plan's hand motion in a model
 //! world at μ = 0.15, it recovers 0.15 from the observed final grasp, starting from 0.16; a
 //! miss no μ can explain leaves μ as it was; and the normal force is not identifiable beside
-//! μ: it moves the final grasp the same way.
+//! μ: it moves the final grasp the same way. The contact fit (μ and the torsional constant c)
+//! recovers both from a model world whose pads resist turning more than the plan's.
 use nalgebra::Vector3;
 use slidegrasp::arm::Planar3R;
 use slidegrasp::dynamics::{IntegratorOptions, SampledHand, simulate};
 use slidegrasp::pinch::{PinchGrasp, PinchParams};
 use slidegrasp::planning::{Plan, PlanRequest, plan};
-use slidegrasp::scenario::{MuEstimate, estimate_mu};
+use slidegrasp::scenario::{MuEstimate, estimate_contact, estimate_mu};
 
 /// The plan and its hand motion as executed: the 500 Hz joint samples through the arm's
 /// forward map.
@@ -128,4 +129,57 @@ fn the_normal_force_moves_the_final_grasp_along_the_same_line_as_mu() {
     assert!(cos > 0.999, "cos = {cos}");
     let ratio = normal.norm() / mu.norm();
     assert!(ratio > 0.8 && ratio < 1.0, "{ratio}");
+}
+
+#[test]
+fn the_contact_fit_recovers_the_model_worlds_mu_and_torsion() {
+    // §IX-A turns the plate by 16°, so its slide measures the pads' torsion: a model world at
+    // μ 0.15 with c 0.70 instead of the plan's 0.63
+    let req = PlanRequest::section_ix_a();
+    let (p, hand) = planned_hand(&req);
+    let world = PinchGrasp::new(PinchParams {
+        mu: 0.15,
+        c: 0.70,
+        ..req.params
+    })
+    .unwrap();
+    let opts = IntegratorOptions {
+        step: 5e-4,
+        sample_interval: 1.0,
+    };
+    let r_obs = simulate(&world, &hand, &req.r_init, &opts)
+        .unwrap()
+        .final_r_b;
+    let fit = |c_sigma: f64| {
+        estimate_contact(
+            &req.params,
+            &hand,
+            &p.trajectory(),
+            &req.r_init,
+            &r_obs,
+            &req.r_goal,
+            0.16,
+            c_sigma,
+        )
+        .unwrap()
+    };
+    // μ alone leaves a residual the contact fit removes
+    let mu_only = fit_from_016(&req, &p, &hand, &r_obs);
+    let wide = fit(1.0);
+    assert!(wide.trusted, "{wide:?}");
+    let c = wide.c.unwrap();
+    assert!((c / 0.70 - 1.0).abs() < 0.02, "{wide:?}");
+    assert!((wide.mu / 0.15 - 1.0).abs() < 0.01, "{wide:?}");
+    let norm = |r: [f64; 2]| r[0].hypot(r[1]);
+    assert!(
+        norm(wide.residual) < 0.1 * norm(mu_only.residual),
+        "{wide:?} against {mu_only:?}"
+    );
+    // the default prior (c within 10 % of the plan's) pulls c part of the way back, not past
+    let prior = fit(0.1).c.unwrap();
+    eprintln!(
+        "contact fit: mu {:.4} c {c:.4} (sigma 1), c {prior:.4} (sigma 0.1); residual {:?} against mu alone {:?}",
+        wide.mu, wide.residual, mu_only.residual
+    );
+    assert!(prior > 0.645 && prior < c, "{prior} against {c}");
 }

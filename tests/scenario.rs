@@ -79,8 +79,7 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
 
 #[test]
 fn matched_friction_misses_by_what_mujocos_friction_explains_then_converges() {
-    // Measured: 1.47 mm (0.23°), then 0.01 mm, with T₁ on a control tick; 2.51 mm (0.93°)
-    // with the same plan's T₁ 0.3 of a tick past one (scripts/tick-phase.py). The testbed's
+    // Measured: 0.43 mm (0.10°) in one shot, with T₁ on a control tick. The testbed's
     // friction is within 2 % of μ_true's (tests/testbed.rs), and the plan's final grasp moves
     // by |∂r/∂μ| per unit μ (its own forward-model sensitivity): 2 % of μ is 3.8 mm for this
     // plan.
@@ -217,6 +216,14 @@ fn bad_scenario_files_name_the_key_and_exit_2() {
             // 0.002 s / 0.0008 = 2.5 steps per control tick
             "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\ntimestep = 0.0008\n",
             "simulation.timestep",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[loop]\nc_sigma = 2.0\n",
+            "loop.c_sigma",
+        ),
+        (
+            "[grasp]\ninitial = [0, 0, 180]\ngoal = [0.01, 0, 180]\n[simulation]\nintegrator = \"euler\"\n",
+            "integrator",
         ),
         ("[grasp\n", "scenario"),
     ];

@@ -15,7 +15,7 @@
 //! max_iterations = 3
 //! tolerance_mm = 1.0
 //! tolerance_deg = 1.0
-//! estimator = "slip" # or "none" (the paper's loop), "contact" (μ and the torsion c learned)
+//! estimator = "contact"  # μ and the torsion c learned; "slip" (μ only), "none" (the paper's loop)
 //! c_sigma = 0.1      # 0.01-1: "contact"'s prior, c within this relative σ of the last c
 //! best_effort = true # no plan to the goal: plan the nearest reachable grasp on the way
 //! [noise]
@@ -87,7 +87,7 @@ pub enum Estimator {
     /// Fit μ to the observed slip (the forward model driven by the executed hand motion).
     Slip,
     /// Fit μ and the pads' torsional constant c to the observed slip, and plan the next shot
-    /// with both (the contact model learned from the slides, `super::learn`).
+    /// with both (the contact model learned from the slides, `super::learn`). The default.
     Contact,
 }
 
@@ -152,7 +152,7 @@ impl Default for LoopSection {
             max_iterations: 3,
             tolerance_mm: 1.0,
             tolerance_deg: 1.0,
-            estimator: Estimator::Slip,
+            estimator: Estimator::Contact,
             c_sigma: 0.1,
             best_effort: true,
         }
