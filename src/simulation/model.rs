@@ -78,9 +78,10 @@ pub enum PadModel {
 /// Default viscous damping of the top pad's press slide (N·s/m): none, so that the pad
 /// presses with the spring's force alone, `f_N1 = (L_S/L)|S|` (eq. 27), as the pinch model
 /// assumes. MuJoCo's soft contacts part while they slide, so the plate and the top pad ride up
-/// and down during a slide; a damped slide turns that motion into force: with 2 N·s/m the pads' normal forces ran +1.7 % / +2.5 % above eq. 27/37 at the
-/// slide's start and −1.6 % at its end, and at matched μ the §IX-A first shot missed by
-/// 2.46 mm instead of 1.47 mm (docs/testbed.md, "The press slide").
+/// and down during a slide; a damped slide turns that motion into force: with 2 N·s/m the
+/// pads' normal forces run above eq. 27/37 while the hand speeds up, and at matched μ the
+/// §IX-A first shot misses by 1.12 mm instead of 0.43 mm (docs/testbed.md, "The press
+/// slide").
 pub const PRESS_DAMPING: f64 = 0.0;
 
 /// The largest press-slide damping accepted (N·s/m): 50× the value whose normal-force
