@@ -513,6 +513,7 @@ fn simulate_a_plan_csv_and_bad_plan_files() {
         ("--mu-true", "1e9", "[0.001, 10]"),
         ("--press-damping", "-1", "[0, 100]"),
         ("--press-damping", "1e3", "[0, 100]"),
+        ("--integrator", "euler", "rk4, implicitfast"),
     ] {
         let (code, _, err) = run(&["simulate", "--plan", plan.to_str().unwrap(), flag, value]);
         assert_eq!(code, 2, "{err}");
