@@ -424,3 +424,35 @@ fn plans_keep_table_i_on_the_output_grid_between_the_constraint_samples() {
         }
     }
 }
+
+#[test]
+fn the_mu_sensitivity_is_one_sided_where_the_model_loses_the_plate_on_one_side() {
+    // a goal 0.3 mm inside γ_max: at μ(1 − δ) the plate overshoots out of the pinch, so the
+    // slope comes from μ(1 + δ) against the planning μ's own forward check
+    let near = request(
+        [0.006494, 0.016570, 169.6456],
+        [0.005821, 0.032779, 167.7806],
+        0.16,
+    );
+    let p = plan(&near).unwrap();
+    let s = &p.sensitivity;
+    assert!(s.mu_minus.is_err(), "{:?}", s.mu_minus);
+    let plus = s.mu_plus.as_ref().unwrap().final_r_b;
+    let d = s.d_r_final_d_mu.unwrap();
+    for i in 0..3 {
+        let one_sided = (plus[i] - p.forward.final_r_b[i]) / (s.delta * near.params.mu);
+        assert_eq!(d[i], one_sided);
+    }
+    // where both sides run, the one-sided slope agrees with the central one to first order
+    let p = plan(&request(REPOS.0, REPOS.1, 0.16)).unwrap();
+    let s = &p.sensitivity;
+    let central = s.d_r_final_d_mu.unwrap();
+    let plus = s.mu_plus.as_ref().unwrap().final_r_b;
+    let one_sided: Vec<f64> = (0..3)
+        .map(|i| (plus[i] - p.forward.final_r_b[i]) / (s.delta * 0.16))
+        .collect();
+    let xy = |v: &[f64]| v[0].hypot(v[1]);
+    let rel = ((one_sided[0] - central[0]).hypot(one_sided[1] - central[1])) / xy(&central);
+    eprintln!("one-sided against central, relative: {rel:.3}; {one_sided:?} against {central:?}");
+    assert!(rel < 0.2, "{rel}");
+}

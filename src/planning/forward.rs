@@ -68,12 +68,14 @@ pub(super) fn forward_check(
 }
 
 /// The forward check in the four perturbed worlds of [`Sensitivity`] (μ and the normal forces
-/// scaled by 1 ∓ `dlt`), and `∂r_final/∂μ` by their central difference.
+/// scaled by 1 ∓ `dlt`), and `∂r_final/∂μ` by their central difference, or one-sided against
+/// the planning μ's final grasp `nominal` where one side loses the plate.
 pub(super) fn sensitivity(
     traj: &Trajectory<'_>,
     p: &PinchParams,
     r_init: &Vector3<f64>,
     r_goal: &Vector3<f64>,
+    nominal: &[f64; 3],
     dlt: f64,
 ) -> Sensitivity {
     let run = |params: PinchParams| {
@@ -87,11 +89,14 @@ pub(super) fn sensitivity(
         || rayon::join(|| run(with_mu(1.0 - dlt)), || run(with_mu(1.0 + dlt))),
         || rayon::join(|| run(with_s(1.0 - dlt)), || run(with_s(1.0 + dlt))),
     );
+    let slope = |lo: &[f64; 3], hi: &[f64; 3], span: f64| {
+        Some([0, 1, 2].map(|i| (hi[i] - lo[i]) / (span * dlt * p.mu)))
+    };
     let d_r_final_d_mu = match (&mu_minus, &mu_plus) {
-        (Ok(a), Ok(b)) => {
-            Some([0, 1, 2].map(|i| (b.final_r_b[i] - a.final_r_b[i]) / (2.0 * dlt * p.mu)))
-        }
-        _ => None,
+        (Ok(a), Ok(b)) => slope(&a.final_r_b, &b.final_r_b, 2.0),
+        (Ok(a), Err(_)) => slope(&a.final_r_b, nominal, 1.0),
+        (Err(_), Ok(b)) => slope(nominal, &b.final_r_b, 1.0),
+        (Err(_), Err(_)) => None,
     };
     Sensitivity {
         delta: dlt,

@@ -49,7 +49,9 @@ pub struct Sensitivity {
     pub mu_minus: std::result::Result<ForwardCheck, String>,
     /// At μ(1+δ).
     pub mu_plus: std::result::Result<ForwardCheck, String>,
-    /// `∂r_final/∂μ` by central difference (m, m, rad per unit μ), if both ran.
+    /// `∂r_final/∂μ` (m, m, rad per unit μ) by central difference, or by the one-sided
+    /// difference from the planning μ's forward check where the model loses the plate on the
+    /// other side (a goal near γ_max at μ(1−δ)); `None` if neither side ran.
     pub d_r_final_d_mu: Option<[f64; 3]>,
     /// With both normal forces scaled by (1−δ) (spring S scaled).
     pub normal_minus: std::result::Result<ForwardCheck, String>,

@@ -154,6 +154,7 @@ fn solve(req: &PlanRequest, warm: Option<&WarmStart>) -> Result<Plan> {
         &req.params,
         &req.r_init,
         &req.r_goal,
+        &forward.final_r_b,
         o.sensitivity_delta,
     );
     Ok(Plan {

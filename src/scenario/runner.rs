@@ -324,10 +324,10 @@ fn highest_safe_mu(
 
 /// The plate's final-grasp error (mm, with 1° counted as 1 mm) that a slip fit cannot tell
 /// from a μ error: it bounds the testbed's matched-μ one-shot misses against the planner's
-/// model with margin (at most 0.25 mm on 45 random regrasps, 0.43 mm on §IX-A; 1.12 and
-/// 1.47 mm with the first-order `implicitfast` integrator: docs/testbed.md, "The
-/// integrator").
-const FIT_MODEL_MM: f64 = 3.0;
+/// model with margin (at most 0.25 mm on 45 random regrasps, 0.43 mm on §IX-A; with the
+/// first-order `implicitfast` integrator they reach 1.12 and 1.47 mm and a 3 mm bound was
+/// needed: docs/testbed.md, "The integrator").
+const FIT_MODEL_MM: f64 = 1.0;
 
 /// The smallest relative uncertainty of a trusted slip fit: on the loop survey 127 of the 133
 /// trusted first fits land within 1.9 % of μ_true (the rest of the testbed's miss is absorbed
