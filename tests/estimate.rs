@@ -159,7 +159,7 @@ fn the_contact_fit_recovers_the_model_worlds_mu_and_torsion() {
             &r_obs,
             &req.r_goal,
             0.16,
-            c_sigma,
+            Some(c_sigma),
         )
         .unwrap()
     };

@@ -70,15 +70,34 @@ pub fn estimate_mu(
     r_planned: &Vector3<f64>,
     mu_prev: f64,
 ) -> Result<MuEstimate> {
+    estimate_contact(params, hand, planned, r0, r_obs, r_planned, mu_prev, None)
+}
+
+/// [`estimate_mu`], and with `c_sigma` the contact model learned from the slide: where the
+/// plate slid, μ and the torsional constant c fitted together from the slip fit's μ
+/// ([`fit_mu_c`]; the prior is the model the plan used, `params.c`, within the relative σ
+/// `c_sigma`). The estimate's `c` is the fitted c when the fit is trusted.
+#[allow(clippy::too_many_arguments)]
+pub fn estimate_contact(
+    params: &PinchParams,
+    hand: &SampledHand,
+    planned: &dyn HandTrajectory,
+    r0: &Vector3<f64>,
+    r_obs: &Vector3<f64>,
+    r_planned: &Vector3<f64>,
+    mu_prev: f64,
+    c_sigma: Option<f64>,
+) -> Result<MuEstimate> {
     check::positive("mu_prev", mu_prev)?;
     let model = ForwardModel::new(params, hand, r0, r_obs);
-    let residual_at = |mu: f64| model.misfit(mu, params.c);
     let observed = misfit(&signed(r_obs, r0));
     if observed[0] < 0.2 && observed[1] < 0.2 {
         // no slip: the friction the planned motion needs to keep the plate stuck at r0
         let bound = mu_prev * worst_utilization(params, planned, r0, mu_prev)?;
         let mu = 1.25 * bound;
-        let residual = residual_at(mu).map_or([f64::NAN; 2], |e| misfit(&e));
+        let residual = model
+            .misfit(mu, params.c)
+            .map_or([f64::NAN; 2], |e| misfit(&e));
         return Ok(MuEstimate {
             mu,
             fit: mu,
@@ -89,6 +108,32 @@ pub fn estimate_mu(
             evaluations: model.evaluations(),
         });
     }
+    let (mu_fit, e_fit) = fit_mu(&model, mu_prev);
+    let learned = c_sigma.and_then(|sigma| {
+        let prior = TorsionPrior { c: params.c, sigma };
+        fit_mu_c(&|mu, c| model.misfit(mu, c), mu_fit, prior)
+    });
+    let (fit, c, e) = match learned {
+        Some(f) => (f.mu, Some(f.c), Some(f.e)),
+        None => (mu_fit, None, e_fit),
+    };
+    let residual = e.map_or([f64::NAN; 2], |e| misfit(&e));
+    let trusted = explains(&model, mu_prev, r_planned, residual);
+    Ok(MuEstimate {
+        mu: if trusted { fit } else { mu_prev },
+        fit,
+        c: c.filter(|_| trusted),
+        trusted,
+        lower_bound: None,
+        residual,
+        evaluations: model.evaluations(),
+    })
+}
+
+/// The μ of least misfit at the model's c, and its misfit: a log-spaced scan around `mu_prev`
+/// (in parallel), then [`gauss_newton`] within the scan's bracket.
+fn fit_mu(model: &ForwardModel, mu_prev: f64) -> (f64, Option<Vector3<f64>>) {
+    let residual_at = |mu: f64| model.misfit(mu, model.params.c);
     let grid: Vec<f64> = (0..9)
         .map(|k| mu_prev * 0.5 * 6f64.powf(k as f64 / 8.0))
         .collect();
@@ -97,58 +142,7 @@ pub fn estimate_mu(
     let best = (0..grid.len())
         .min_by(|&a, &b| norm(&scan[a]).total_cmp(&norm(&scan[b])))
         .unwrap_or(0);
-    let (fit, e_fit) = gauss_newton(&residual_at, &grid, &scan, best);
-    let residual = e_fit.map_or([f64::NAN; 2], |e| misfit(&e));
-    let trusted = explains(&model, mu_prev, params.c, r_planned, residual);
-    Ok(MuEstimate {
-        mu: if trusted { fit } else { mu_prev },
-        fit,
-        c: None,
-        trusted,
-        lower_bound: None,
-        residual,
-        evaluations: model.evaluations(),
-    })
-}
-
-/// [`estimate_mu`], then, where the plate slid, μ and the torsional constant c fitted together
-/// from there ([`fit_mu_c`]; the prior is the model the plan used, `params.c`, within the
-/// relative σ `c_sigma`): the contact model learned from the slide. The estimate's `c` is the
-/// fitted c when the fit is trusted.
-#[allow(clippy::too_many_arguments)]
-pub fn estimate_contact(
-    params: &PinchParams,
-    hand: &SampledHand,
-    planned: &dyn HandTrajectory,
-    r0: &Vector3<f64>,
-    r_obs: &Vector3<f64>,
-    r_planned: &Vector3<f64>,
-    mu_prev: f64,
-    c_sigma: f64,
-) -> Result<MuEstimate> {
-    let first = estimate_mu(params, hand, planned, r0, r_obs, r_planned, mu_prev)?;
-    if first.lower_bound.is_some() {
-        return Ok(first);
-    }
-    let model = ForwardModel::new(params, hand, r0, r_obs);
-    let prior = TorsionPrior {
-        c: params.c,
-        sigma: c_sigma,
-    };
-    let Some(f) = fit_mu_c(&|mu, c| model.misfit(mu, c), first.fit, prior) else {
-        return Ok(first);
-    };
-    let residual = misfit(&f.e);
-    let trusted = explains(&model, mu_prev, params.c, r_planned, residual);
-    Ok(MuEstimate {
-        mu: if trusted { f.mu } else { mu_prev },
-        fit: f.mu,
-        c: trusted.then_some(f.c),
-        trusted,
-        lower_bound: None,
-        residual,
-        evaluations: first.evaluations + model.evaluations(),
-    })
+    gauss_newton(&residual_at, &grid, &scan, best)
 }
 
 /// Whether a fit's `residual` explains three quarters of the deviation ([`MuEstimate::trusted`]):
@@ -157,13 +151,12 @@ pub fn estimate_contact(
 fn explains(
     model: &ForwardModel,
     mu_prev: f64,
-    c_prev: f64,
     r_planned: &Vector3<f64>,
     residual: [f64; 2],
 ) -> bool {
     let deviation = signed(model.r_obs, r_planned).norm();
     let miss = model
-        .misfit(mu_prev, c_prev)
+        .misfit(mu_prev, model.params.c)
         .map_or(f64::INFINITY, |e| e.norm())
         .min(deviation);
     residual[0].hypot(residual[1]) <= 0.25 * miss // false for NaN

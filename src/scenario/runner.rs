@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::config::{Estimator, FirstShot, GUARD_GAMMA, Scenario};
-use super::estimate::{MuEstimate, estimate_contact, estimate_mu};
+use super::estimate::{MuEstimate, estimate_contact};
 use crate::arm::Planar3R;
 use crate::dynamics::{grasp_error, grasp_in_degrees};
 use crate::error::{Error, Result};
@@ -573,20 +573,9 @@ fn estimate(
     let estimate = match s.estimator {
         _ if grip_mu.is_some() => None,
         Estimator::None => None,
-        Estimator::Slip => {
+        Estimator::Slip | Estimator::Contact => {
             let hand = exec.executed_hand(arm)?;
-            Some(estimate_mu(
-                &s.pinch,
-                &hand,
-                &p.trajectory(),
-                r_meas,
-                r_seen,
-                &p.request.r_goal,
-                mu,
-            )?)
-        }
-        Estimator::Contact => {
-            let hand = exec.executed_hand(arm)?;
+            let c_sigma = (s.estimator == Estimator::Contact).then_some(s.c_sigma);
             Some(estimate_contact(
                 &s.pinch,
                 &hand,
@@ -595,7 +584,7 @@ fn estimate(
                 r_seen,
                 &p.request.r_goal,
                 mu,
-                s.c_sigma,
+                c_sigma,
             )?)
         }
     };
