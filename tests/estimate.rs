@@ -26,6 +26,19 @@ fn planned_hand(req: &PlanRequest) -> (Plan, SampledHand) {
     (p, hand)
 }
 
+/// The final grasp a model world with `world` reaches from the request's initial grasp when
+/// driven by `hand` (the estimator's integration settings).
+fn observed_in(world: PinchParams, hand: &SampledHand, req: &PlanRequest) -> Vector3<f64> {
+    let model = PinchGrasp::new(world).unwrap();
+    let opts = IntegratorOptions {
+        step: 5e-4,
+        sample_interval: 1.0,
+    };
+    simulate(&model, hand, &req.r_init, &opts)
+        .unwrap()
+        .final_r_b
+}
+
 /// The slip fit of an observed final grasp `r_obs` after `p` was executed as `hand`, planned
 /// with μ = 0.16.
 fn fit_from_016(
@@ -51,18 +64,14 @@ fn the_slip_fit_recovers_the_model_worlds_mu() {
     let req = PlanRequest::section_ix_a();
     assert_eq!(req.params.mu, 0.16);
     let (p, hand) = planned_hand(&req);
-    let world = PinchGrasp::new(PinchParams {
-        mu: 0.15,
-        ..req.params
-    })
-    .unwrap();
-    let opts = IntegratorOptions {
-        step: 5e-4,
-        sample_interval: 1.0,
-    };
-    let r_obs = simulate(&world, &hand, &req.r_init, &opts)
-        .unwrap()
-        .final_r_b;
+    let r_obs = observed_in(
+        PinchParams {
+            mu: 0.15,
+            ..req.params
+        },
+        &hand,
+        &req,
+    );
     // the miss is millimetres: there is something to fit
     assert!(1e3 * (r_obs.xy() - req.r_goal.xy()).norm() > 5.0);
     let e = fit_from_016(&req, &p, &hand, &r_obs);
@@ -137,19 +146,15 @@ fn the_contact_fit_recovers_the_model_worlds_mu_and_torsion() {
     // μ 0.15 with c 0.70 instead of the plan's 0.63
     let req = PlanRequest::section_ix_a();
     let (p, hand) = planned_hand(&req);
-    let world = PinchGrasp::new(PinchParams {
-        mu: 0.15,
-        c: 0.70,
-        ..req.params
-    })
-    .unwrap();
-    let opts = IntegratorOptions {
-        step: 5e-4,
-        sample_interval: 1.0,
-    };
-    let r_obs = simulate(&world, &hand, &req.r_init, &opts)
-        .unwrap()
-        .final_r_b;
+    let r_obs = observed_in(
+        PinchParams {
+            mu: 0.15,
+            c: 0.70,
+            ..req.params
+        },
+        &hand,
+        &req,
+    );
     let fit = |c_sigma: f64| {
         estimate_contact(
             &req.params,
