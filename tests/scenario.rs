@@ -50,7 +50,7 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     // friction error; after that each correction misses by the same error's share of its
     // smaller slide, plus MuJoCo's millimetre-level scatter — whether that ends within 1 mm
     // in 3 iterations is not robust (planner and testbed changes at round-off level have moved
-    // it between 9.49 -> 0.48 and 12.17 -> 1.43 -> 3.39 mm; measured 12.11 -> 1.25 -> 0.46 mm),
+    // it between 9.49 -> 0.48 and 12.17 -> 1.43 -> 3.39 mm; measured 13.81 -> 1.77 -> 0.56 mm),
     // so it is reported, not asserted.
     let s = scenario("repos-none.toml");
     let r = run(&s, &mut ()).unwrap();
@@ -62,7 +62,7 @@ fn the_papers_fixed_mu_loop_plans_at_mu_plan_throughout_and_misses_first_by_the_
     // the first miss: the plan's μ-sensitivity times the friction error, μ_plan against
     // μ_true = 0.15 within the testbed's 2 % (tests/testbed.rs), to first order; the response
     // is curved (μ ∓ 5 % gives 10.4 / 8.6 mm against 9.5 mm linearized), hence ±20 %.
-    // Measured: 12.11 mm in 6.7 .. 18.5 mm.
+    // Measured: 13.81 mm in 6.7 .. 18.5 mm.
     let p = plan(&s.plan_request(s.initial, s.mu_plan)).unwrap();
     let d = p.sensitivity.d_r_final_d_mu.unwrap();
     let per_mu_mm = 1e3 * d[0].hypot(d[1]);

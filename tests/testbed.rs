@@ -146,11 +146,11 @@ fn no_creep_while_the_hand_accelerates_at_30_percent_of_the_friction_limit() {
 fn sliding_friction_matches_mu_true_in_every_direction() {
     // A plate set sliding at 0.3 m/s in the still hand, in six directions: the deceleration
     // over the slide from 0.25 to 0.05 m/s gives the friction coefficient against the pads'
-    // measured normal forces (μ_true within 1 %; measured −0.5…+0.6 %). Those forces dip
+    // measured normal forces (μ_true within 1 %; measured −0.67…+0.45 %). Those forces dip
     // while the plate slides free: MuJoCo's soft contacts part as they slide and the press
     // slide, undamped (`simulation::PRESS_DAMPING`), follows with the pad's inertia; they
-    // stay within 2.5 % of eq. 27/37 (measured −2.2 %), so the friction force is within
-    // 3 % of μ_true's (measured −1.6…−2.7 %). `cargo test --release --test testbed sliding
+    // stay within 2.5 % of eq. 27/37 (measured −2.35 %), so the friction force is within
+    // 3 % of μ_true's (measured −1.9…−3.0 %, at 0° and 180° at the bound). `cargo test --release --test testbed sliding
     // -- --nocapture` prints them.
     let params = TestbedParams::default();
     let sum_n = params.pinch.f_n1().abs() + params.pinch.f_n2();
